@@ -130,10 +130,14 @@ class SymbolicModel:
             )
 
     # --- building blocks ---------------------------------------------------------------------
-    def _forward(self, q, v=None, a=None):
-        """Body poses in the world and, if given, body-frame spatial velocity/acceleration."""
+    def _forward(self, q, v=None, a=None, gravity: bool = True):
+        """Body poses in the world and, if given, body-frame spatial velocity/acceleration.
+
+        With ``gravity`` the base is given the acceleration ``+g`` (the RNEA trick); without it
+        the accelerations are the bodies' true spatial accelerations.
+        """
         R_w, p_w, vel, acc = [], [], [], []
-        gravity_acc = ca.DM([0, 0, GRAVITY])  # base "acceleration" that produces gravity
+        gravity_acc = ca.DM([0, 0, GRAVITY]) if gravity else ca.DM.zeros(3)
         for i, joint in enumerate(self.chain):
             if joint.revolute:
                 R_j = _axis_rotation(joint.axis, q[i])
@@ -174,6 +178,28 @@ class SymbolicModel:
             vel.append((v_lin, v_ang))
             acc.append((a_lin, a_ang))
         return R_w, p_w, vel, acc
+
+    def frame_motion(self, q, v, a, name: str):
+        """Symbolic motion of frame ``name``: position, rotation and their derivatives.
+
+        Computed by forward recursion (no symbolic differentiation), so the expressions stay
+        small. Returns ``(p, R, p_dot, omega, p_ddot, omega_dot)``, all in world axes;
+        ``p_ddot`` is the classical acceleration of the frame origin.
+        """
+        body, R_f, t_f = self._frames[name]
+        R_w, p_w, vel, acc = self._forward(q, v, a, gravity=False)
+        R_b, (v_lin, v_ang), (a_lin, a_ang) = R_w[body], vel[body], acc[body]
+        t = ca.DM(t_f)
+        v_f = v_lin + ca.cross(v_ang, t)
+        a_f = a_lin + ca.cross(a_ang, t) + ca.cross(v_ang, v_f)
+        return (
+            p_w[body] + R_b @ t,
+            R_b @ ca.DM(R_f),
+            R_b @ v_f,
+            R_b @ v_ang,
+            R_b @ a_f,
+            R_b @ a_ang,
+        )
 
     def _frame_pose(self, q, name: str):
         body, R_f, t_f = self._frames[name]
@@ -383,6 +409,24 @@ class SymbolicModel:
             _, pb = self._frame_pose(q, closure.frame_b)
             rows.append(ca.norm_2(pa - pb) - closure.length_m)
         return ca.Function("internal_constraints", [q], [ca.cse(ca.vertcat(*rows))], ["q"], ["h"])
+
+    def internal_constraint_motion(self, q, v, a):
+        """``(φ, φ̇, φ̈)`` of the internal constraints (4 each), by forward recursion."""
+        rows = ([], [], [])
+        for side in ("left", "right"):
+            i = self.robot.index(f"{side}-shin")
+            rows[0].append(q[i])
+            rows[1].append(v[i])
+            rows[2].append(a[i])
+            closure = next(c for c in self.robot.description.closures if c.name.startswith(side))
+            pa, _, va, _, aa, _ = self.frame_motion(q, v, a, closure.frame_a)
+            pb, _, vb, _, ab, _ = self.frame_motion(q, v, a, closure.frame_b)
+            d, dd, ddd = pa - pb, va - vb, aa - ab
+            r = ca.norm_2(d)
+            rows[0].append(r - closure.length_m)
+            rows[1].append(ca.dot(d, dd) / r)
+            rows[2].append((ca.dot(dd, dd) + ca.dot(d, ddd)) / r - ca.dot(d, dd) ** 2 / r**3)
+        return tuple(ca.vertcat(*r) for r in rows)
 
     @cached_property
     def internal_constraint_jacobian(self) -> ca.Function:

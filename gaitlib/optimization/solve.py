@@ -1,0 +1,216 @@
+"""Solve a :class:`~gaitlib.optimization.problem.GaitProblem` with IPOPT.
+
+``solve(problem)`` sets the initial guess (the kinematic guess, or a warm start from an existing
+solution), runs IPOPT (MUMPS, exact Hessian from CasADi), and returns a
+:class:`~gaitlib.optimization.solution.GaitSolution`. A failure raises :class:`GaitSolveError`,
+which names IPOPT's status and the constraint group with the largest violation.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+
+import casadi as ca
+import numpy as np
+
+from gaitlib.errors import GaitlibError
+from gaitlib.model.symbolic import GRAVITY
+from gaitlib.optimization.initial_guess import DomainGuess, kinematic_guess
+from gaitlib.optimization.problem import (
+    ACCELERATION_SCALE,
+    TORQUE_SCALE,
+    GaitProblem,
+    _functions,
+    contact_wrench_from_multipliers,
+)
+from gaitlib.optimization.solution import DomainSolution, GaitSolution, SolverStats
+
+SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
+
+
+class GaitSolveError(GaitlibError):
+    """IPOPT did not converge.
+
+    Attributes:
+        status: IPOPT's return status.
+        worst_group: Constraint group with the largest violation at the last iterate.
+        worst_violation: That violation.
+        iterations: Iterations done.
+    """
+
+    def __init__(self, status: str, worst_group: str, worst_violation: float, iterations: int):
+        self.status = status
+        self.worst_group = worst_group
+        self.worst_violation = worst_violation
+        self.iterations = iterations
+        super().__init__(
+            f"IPOPT stopped with status {status} after {iterations} iterations; the largest "
+            f"constraint violation is {worst_violation:.2e} in group '{worst_group}'. Try a warm "
+            "start from a nearby gait (--warm-start), more nodes, or looser bounds on that group"
+        )
+
+
+def _guess_from_solution(problem: GaitProblem, solution: GaitSolution) -> list[DomainGuess]:
+    """Resample a solution onto this problem's nodes (linear in phase)."""
+    phases = problem.phases
+    out = []
+    for d in solution.domains:
+        s_old = (d.t - d.t[0]) / (d.t[-1] - d.t[0])
+
+        def res(x: np.ndarray, s_old: np.ndarray = s_old) -> np.ndarray:
+            return np.stack([np.interp(phases, s_old, col) for col in np.asarray(x).T], axis=1)
+
+        out.append(
+            DomainGuess(
+                q=res(d.q),
+                v=res(d.v),
+                a=res(d.a),
+                tau=res(d.tau),
+                wrench=res(d.contact_multipliers),
+                internal=res(d.internal_forces),
+                alpha=d.alpha,
+                duration=d.duration_s,
+            )
+        )
+    return out
+
+
+def _set_initial(problem: GaitProblem, guesses: list[DomainGuess]) -> None:
+    opti = problem.opti
+    mg = problem.sym.total_mass * GRAVITY
+    for k, (dv, g) in enumerate(zip(problem.domains, guesses, strict=True)):
+        raw = dv.raw
+        opti.set_initial(raw["q"], (g.q if k == 0 else g.q[1:]).T)
+        opti.set_initial(raw["v"], g.v.T)
+        opti.set_initial(raw["a"], g.a.T / ACCELERATION_SCALE)
+        opti.set_initial(raw["u"], g.tau.T / TORQUE_SCALE)
+        opti.set_initial(raw["w"], g.wrench.T / mg)
+        opti.set_initial(raw["l"], g.internal.T / TORQUE_SCALE)
+        opti.set_initial(raw["alpha"], g.alpha)
+        if raw["T"] is not None:
+            opti.set_initial(raw["T"], g.duration)
+
+
+def constraint_violations(problem: GaitProblem, value: Callable) -> dict[str, float]:
+    """Worst violation of each constraint group at the values ``value`` returns."""
+    out = {}
+    for name, group in problem.groups.items():
+        if not group.expressions:
+            continue
+        g, lb, ub = group.stacked()
+        val = np.asarray(value(g), dtype=float).ravel()
+        viol = np.maximum(lb - val, 0.0) + np.maximum(val - ub, 0.0)
+        out[name] = float(viol.max()) if viol.size else 0.0
+    return out
+
+
+def solve(
+    problem: GaitProblem,
+    warm_start: GaitSolution | None = None,
+    *,
+    verbose: bool | None = None,
+) -> GaitSolution:
+    """Run IPOPT on ``problem`` and return the solution.
+
+    Args:
+        problem: From :func:`~gaitlib.optimization.problem.build_gait_problem`.
+        warm_start: A solution (e.g. of a nearby incline or speed) to start from instead of
+            the kinematic guess.
+        verbose: Print IPOPT's iteration log (default: ``spec.solver.print_level > 0``).
+
+    Raises:
+        GaitSolveError: IPOPT did not converge.
+    """
+    spec = problem.spec
+    opts = spec.solver
+    t0 = time.perf_counter()
+    guesses = _guess_from_solution(problem, warm_start) if warm_start else kinematic_guess(problem)
+    _set_initial(problem, guesses)
+    print_level = opts.print_level if verbose is None else (opts.print_level if verbose else 0)
+    ipopt = {
+        "linear_solver": opts.linear_solver,
+        "tol": opts.tol,
+        "constr_viol_tol": opts.constraint_tol,
+        "acceptable_tol": max(opts.tol * 100, 1e-4),
+        "acceptable_constr_viol_tol": opts.constraint_tol * 10,
+        "acceptable_iter": 10,
+        "max_iter": opts.max_iter,
+        "mu_strategy": "adaptive",
+        "print_level": print_level,
+        "sb": "yes",
+    }
+    if warm_start is not None:
+        ipopt.update({"mu_init": 1e-4, "warm_start_init_point": "yes", "bound_push": 1e-6})
+    problem.opti.solver(
+        "ipopt",
+        {"expand": True, "detect_simple_bounds": True, "print_time": False},
+        ipopt,
+    )
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    failed = None
+    try:
+        sol = problem.opti.solve()
+        value = sol.value
+    except RuntimeError as err:
+        failed = err
+        value = problem.opti.debug.value
+    stats = problem.opti.stats()
+    wall = time.perf_counter() - t0
+    t_ipopt = sum(v for k, v in stats.items() if k.startswith("t_wall_") and k != "t_wall_total")
+    status = str(stats.get("return_status", "unknown"))
+    violations = constraint_violations(problem, value)
+    worst_group = max(violations, key=violations.get)
+    iterations = int(stats.get("iter_count", -1))
+    if failed is not None or status not in SUCCESS:
+        raise GaitSolveError(status, worst_group, violations[worst_group], iterations) from failed
+    solver_stats = SolverStats(
+        status=status,
+        success=True,
+        iterations=iterations,
+        wall_time_s=wall,
+        setup_time_s=max(wall - float(stats.get("t_wall_total", t_ipopt)), 0.0),
+        objective=float(value(problem.cost)),
+        max_constraint_violation=violations[worst_group],
+        worst_group=worst_group,
+    )
+    return _extract(problem, value, solver_stats)
+
+
+def _extract(problem: GaitProblem, value: Callable, stats: SolverStats) -> GaitSolution:
+    robot, sym, spec = problem.robot, problem.sym, problem.spec
+    domains = []
+    t_start = 0.0
+    for dv in problem.domains:
+        q = np.array(value(ca.horzcat(*dv.q))).T
+        lam = np.array(value(dv.wrench)).T
+        wrench = np.array(
+            [
+                np.array(
+                    contact_wrench_from_multipliers(sym, dv.stance, qk, lk, spec.incline_rad)
+                ).ravel()
+                for qk, lk in zip(q, lam, strict=True)
+            ]
+        )
+        duration = float(value(dv.duration)) if not isinstance(dv.duration, float) else dv.duration
+        t = t_start + problem.phases * duration
+        t_start = t[-1]
+        h = _functions(sym)[dv.stance].h
+        outputs = np.array([np.array(h(qk)).ravel() for qk in q])
+        dom = DomainSolution(
+            stance=dv.stance,
+            contact_frame=robot.description.contact(dv.stance.value).frame,
+            t=t,
+            q=q,
+            v=np.array(value(dv.v)).T,
+            a=np.array(value(dv.a)).T,
+            tau=np.array(value(dv.tau)).T,
+            wrench=wrench,
+            internal_forces=np.array(value(dv.internal)).T,
+            contact_multipliers=lam,
+            alpha=np.array(value(dv.alpha)),
+            outputs=outputs,
+        )
+        domains.append(dom)
+    return GaitSolution(spec=spec, robot=robot, domains=tuple(domains), stats=stats)
