@@ -1,0 +1,76 @@
+"""What a runtime controller is: the interface between gaitlib's controllers and any simulator.
+
+A controller is an object with two methods (a :class:`typing.Protocol`, so no base class is
+needed):
+
+* ``reset(state)`` once, before the first tick, with the initial measured state;
+* ``step(state, t)`` every control tick (0.5 ms on Cassie), returning motor torques.
+
+A controller that walks on command also implements :class:`Commandable`: the simulator calls
+``set_command(speed_mps)`` before every ``step`` with the scenario's commanded forward speed
+relative to the surface under the robot.
+
+The state is a :class:`RobotState`: joint positions and velocities by joint name (Agility's
+MuJoCo Cassie names, e.g. ``left-knee``) and the pelvis pose and twist. Torques are returned by
+actuator name (``left-hip-roll``, ``left-hip-yaw``, ``left-hip-pitch``, ``left-knee``,
+``left-foot``, and ``right-…``) on the **motor side** [N·m]: the joint torque is the gear ratio
+times this value. The simulator clips them to the motor limits and treats missing names as 0.
+
+This module imports nothing from gaitlib: controllers depend on it, never the other way.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """One measurement of the robot, as a controller receives it (possibly with sensor noise).
+
+    Attributes:
+        time_s: Simulation time of the measurement [s].
+        joint_position_rad: Joint angles [rad] by joint name (1-DoF joints only).
+        joint_velocity_radps: Joint rates [rad/s] by joint name.
+        pelvis_position_in_world_m: Pelvis (root body) origin in the world (3,) [m].
+        pelvis_quaternion_in_world: Pelvis orientation, unit quaternion ``w x y z`` (4,).
+        pelvis_linear_velocity_in_world_mps: Pelvis origin velocity in world axes (3,) [m/s].
+        pelvis_angular_velocity_in_pelvis_radps: Pelvis angular velocity in pelvis axes (3,)
+            [rad/s], what the IMU gyro measures.
+    """
+
+    time_s: float
+    joint_position_rad: Mapping[str, float]
+    joint_velocity_radps: Mapping[str, float]
+    pelvis_position_in_world_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    pelvis_quaternion_in_world: np.ndarray = field(
+        default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0])
+    )
+    pelvis_linear_velocity_in_world_mps: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    pelvis_angular_velocity_in_pelvis_radps: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """A runtime controller: ``reset`` once, then ``step`` every control tick."""
+
+    def reset(self, state: RobotState) -> None:
+        """Prepare for a run that starts in ``state``."""
+        ...
+
+    def step(self, state: RobotState, t: float) -> Mapping[str, float]:
+        """Motor-side torques [N·m] by actuator name, for ``state`` measured at ``t`` [s]."""
+        ...
+
+
+@runtime_checkable
+class Commandable(Protocol):
+    """A controller that takes a commanded walking speed (optional, besides :class:`Controller`)."""
+
+    def set_command(self, forward_speed_mps: float) -> None:
+        """Walk forward at ``forward_speed_mps`` [m/s] relative to the surface under the robot."""
+        ...

@@ -1,0 +1,469 @@
+"""Run a scenario with a controller and write its metrics, time series and plots.
+
+:func:`run_scenario` is the library entry point; :func:`simulate` is what the command line
+calls (scenario file in, output folder out). Each control tick is one 0.5 ms MuJoCo step: the
+controller reads a :class:`~gaitlib.control.interface.RobotState` (with the scenario's sensor
+noise) and returns motor torques, the moving surfaces are driven, pushes are applied and the
+world steps.
+
+A fall ends the run: the pelvis lower than 0.55 m above the surface under it, or any contact
+between the ground and a robot body other than the two feet.
+
+Outputs in ``out_dir``: ``metrics.json`` (schema ``gaitlib.sim.metrics`` version 1, keys with
+units; see ``docs/simulation.md``), ``timeseries.csv`` (100 Hz), ``pelvis.png``,
+``ankle_torque.png``, ``surfaces.png`` and, when asked and possible, ``video.mp4``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from gaitlib.control.interface import Controller, RobotState
+from gaitlib.sim.errors import SimulationError
+from gaitlib.sim.model import MujocoCassie, load_mujoco_model
+from gaitlib.sim.names import FOOT_BODIES, SIDES, TOE_MOTORS
+from gaitlib.sim.pose import connect_errors
+from gaitlib.sim.scenario import Scenario, load_scenario
+from gaitlib.sim.video import OffscreenVideo
+from gaitlib.sim.world import World
+
+METRICS_SCHEMA = "gaitlib.sim.metrics"
+METRICS_VERSION = 1
+FALL_HEIGHT_M = 0.55
+ANKLE_TORQUE_BAND_NM = 23.0  # the paper's MPC bound on the stance ankle torque
+LOG_HZ = 100.0
+SPEED_WINDOW_S = 1.0  # averaging window of the speed error
+MIN_FLIGHT_S = 0.05  # a foot must be off the ground this long before a touchdown counts
+
+
+# --- controllers by name ----------------------------------------------------------------------
+def _standing(cassie: MujocoCassie, library: Path | None) -> Controller:
+    from gaitlib.sim.standing import StandingController
+
+    if library is not None:
+        raise SimulationError("controller 'standing' takes no gait library; leave --library out")
+    return StandingController(cassie)
+
+
+CONTROLLERS: dict[str, Callable[[MujocoCassie, Path | None], Controller]] = {"standing": _standing}
+
+
+def make_controller(
+    name: str, cassie: MujocoCassie, library: Path | str | None = None
+) -> Controller:
+    """A controller by name (see :data:`CONTROLLERS`) for ``cassie``.
+
+    Raises:
+        SimulationError: the name is unknown (the message lists the known ones).
+    """
+    try:
+        factory = CONTROLLERS[name]
+    except KeyError:
+        raise SimulationError(
+            f"unknown controller {name!r}; available: {', '.join(sorted(CONTROLLERS))}"
+        ) from None
+    return factory(cassie, Path(library) if library is not None else None)
+
+
+# --- sensing ------------------------------------------------------------------------------------
+class _Sensors:
+    """Reads the robot's state out of MuJoCo, adding the scenario's noise."""
+
+    def __init__(self, world: World, scenario: Scenario, rng: np.random.Generator) -> None:
+        m = world.model
+        robot_root = world.pelvis
+        self._joints = [
+            (
+                mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j),
+                int(m.jnt_qposadr[j]),
+                int(m.jnt_dofadr[j]),
+            )
+            for j in range(m.njnt)
+            if int(m.jnt_type[j]) in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)
+            and m.body_rootid[m.jnt_bodyid[j]] == robot_root
+        ]
+        self._names = [name for name, _, _ in self._joints]
+        self._qadr = np.array([a for _, a, _ in self._joints], dtype=int)
+        self._dadr = np.array([v for _, _, v in self._joints], dtype=int)
+        self._data = world.data
+        self._qpos, self._qvel = world.data.qpos, world.data.qvel  # cached views
+        self._noise = scenario.noise
+        self._rng = rng
+
+    def read(self) -> RobotState:
+        d, n, rng = self._data, self._noise, self._rng
+        qpos, qvel = self._qpos, self._qvel
+        pos = dict(zip(self._names, qpos[self._qadr].tolist(), strict=True))
+        vel = dict(zip(self._names, qvel[self._dadr].tolist(), strict=True))
+        p, quat = qpos[0:3].copy(), qpos[3:7].copy()
+        v, w = qvel[0:3].copy(), qvel[3:6].copy()
+        if n.any:
+            k = len(self._joints)
+            if n.joint_position_rad > 0:
+                pos = {
+                    name: x + e
+                    for (name, x), e in zip(
+                        pos.items(), rng.normal(0, n.joint_position_rad, k), strict=True
+                    )
+                }
+            if n.joint_velocity_radps > 0:
+                vel = {
+                    name: x + e
+                    for (name, x), e in zip(
+                        vel.items(), rng.normal(0, n.joint_velocity_radps, k), strict=True
+                    )
+                }
+            if n.pelvis_position_m > 0:
+                p += rng.normal(0, n.pelvis_position_m, 3)
+            if n.pelvis_orientation_rad > 0:
+                mujoco.mju_quatIntegrate(quat, rng.normal(0, n.pelvis_orientation_rad, 3), 1.0)
+            if n.pelvis_linear_velocity_mps > 0:
+                v += rng.normal(0, n.pelvis_linear_velocity_mps, 3)
+            if n.pelvis_angular_velocity_radps > 0:
+                w += rng.normal(0, n.pelvis_angular_velocity_radps, 3)
+        return RobotState(float(d.time), pos, vel, p, quat, v, w)
+
+
+# --- bookkeeping --------------------------------------------------------------------------------
+@dataclass
+class _Log:
+    """Time series at :data:`LOG_HZ` and running maxima."""
+
+    rows: list[list[float]] = field(default_factory=list)
+    max_joint_torque: dict[str, float] = field(default_factory=dict)
+    max_stance_ankle: dict[str, float] = field(default_factory=lambda: dict.fromkeys(SIDES, 0.0))
+    distance: dict[str, float] = field(default_factory=dict)
+    time_on: dict[str, float] = field(default_factory=dict)
+    touchdowns: dict[str, int] = field(default_factory=lambda: dict.fromkeys(SIDES, 0))
+    max_connect_error_m: float = 0.0
+
+
+class _Contacts:
+    """Which feet touch the ground, and whether anything else of the robot does."""
+
+    def __init__(self, world: World) -> None:
+        m = world.model
+        self._ground = world.ground_geoms
+        self._foot = {m.body(name).id: side for side, name in zip(SIDES, FOOT_BODIES, strict=True)}
+        self._geom_body = m.geom_bodyid
+        self._root = m.body_rootid
+        self._pelvis = world.pelvis
+        self._model = m
+
+    def scan(self, d: mujoco.MjData) -> tuple[dict[str, bool], str | None]:
+        feet = dict.fromkeys(SIDES, False)
+        bad = None
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = int(c.geom1), int(c.geom2)
+            if g1 in self._ground:
+                other = g2
+            elif g2 in self._ground:
+                other = g1
+            else:
+                continue
+            body = int(self._geom_body[other])
+            if self._root[body] != self._pelvis:
+                continue  # something else on the ground (a test box)
+            side = self._foot.get(body)
+            if side is not None:
+                feet[side] = True
+            elif bad is None:
+                bad = mujoco.mj_id2name(self._model, mujoco.mjtObj.mjOBJ_BODY, body)
+        return feet, bad
+
+
+def _apply(
+    d: mujoco.MjData, torques: Mapping[str, float], actuators: dict[str, int], low, high
+) -> None:
+    d.ctrl[:] = 0.0
+    for name, value in torques.items():
+        i = actuators.get(name)
+        if i is None:
+            raise SimulationError(f"the controller returned a torque for unknown actuator {name!r}")
+        if not math.isfinite(value):
+            raise SimulationError(
+                f"the controller returned a non-finite torque for {name!r}: {value}"
+            )
+        d.ctrl[i] = min(max(value, low[i]), high[i])
+
+
+def _write_json(path: Path, payload: dict) -> None:
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(payload, indent=2, sort_keys=False) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+
+
+# --- the run --------------------------------------------------------------------------------
+_COLUMNS = [
+    "t_s",
+    "pelvis_x_m",
+    "pelvis_y_m",
+    "pelvis_height_above_surface_m",
+    "pelvis_speed_x_mps",
+    "pelvis_speed_rel_surface_mps",
+    "commanded_speed_mps",
+    "left_ankle_torque_Nm",
+    "right_ankle_torque_Nm",
+    "left_contact",
+    "right_contact",
+    "max_connect_error_m",
+]
+
+
+def run_scenario(
+    scenario: Scenario,
+    controller: Controller | str,
+    out_dir: Path | str,
+    seed: int | None = None,
+    *,
+    cassie: MujocoCassie | None = None,
+    library: Path | str | None = None,
+    render: bool = False,
+    plots: bool = True,
+    extra_bodies: Callable[[mujoco.MjSpec], None] | None = None,
+) -> dict:
+    """Simulate ``scenario`` with ``controller`` and write the outputs into ``out_dir``.
+
+    Args:
+        scenario: A validated scenario.
+        controller: A :class:`~gaitlib.control.interface.Controller` or a name from
+            :data:`CONTROLLERS` (built for ``cassie`` with ``library``).
+        out_dir: Output folder (created).
+        seed: Seed of the sensor noise; ``None`` uses the scenario's.
+        cassie: The robot (default: gaitlib's generated model).
+        library: Gait library for a named controller that needs one.
+        render: Also write ``video.mp4`` if an offscreen GL context and an encoder exist.
+        plots: Write the PNG plots.
+        extra_bodies: Called with the world spec before compiling (tests add objects).
+
+    Returns:
+        The metrics, as written to ``metrics.json``.
+
+    Raises:
+        SimulationError: bad controller output or an unknown controller name.
+    """
+    cassie = cassie or load_mujoco_model()
+    if isinstance(controller, str):
+        controller_name = controller
+        controller = make_controller(controller, cassie, library)
+    else:
+        controller_name = type(controller).__name__
+    seed = scenario.seed if seed is None else int(seed)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+
+    world = World(cassie, scenario, extra_bodies)
+    m, d = world.model, world.data
+    world.place_robot(cassie.standing_qpos)
+    rng = np.random.default_rng(seed)
+    sensors = _Sensors(world, scenario, rng)
+    contacts = _Contacts(world)
+    actuators = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i): i for i in range(m.nu)}
+    low = np.where(m.actuator_ctrllimited, m.actuator_ctrlrange[:, 0], -np.inf)
+    high = np.where(m.actuator_ctrllimited, m.actuator_ctrlrange[:, 1], np.inf)
+    gear = m.actuator_gear[:, 0].copy()
+    toe = {side: actuators[name] for side, name in zip(SIDES, TOE_MOTORS, strict=True)}
+    set_command = getattr(controller, "set_command", None)
+
+    dt = float(m.opt.timestep)
+    n_steps = round(scenario.duration_s / dt)
+    log_every = max(1, round(1.0 / (LOG_HZ * dt)))
+    log = _Log()
+    in_flight_since: dict[str, float | None] = dict.fromkeys(SIDES, None)
+    fall: dict | None = None
+    video = OffscreenVideo(world, out_dir / "video.mp4") if render else None
+
+    controller.reset(sensors.read())
+    wall0 = time.perf_counter()
+    step = 0
+    for step in range(n_steps):
+        t = d.time
+        if set_command is not None:
+            set_command(scenario.robot.speed_profile_mps.value(t))
+        torques = controller.step(sensors.read(), t)
+        _apply(d, torques, actuators, low, high)
+        d.xfrc_applied[world.pelvis, :3] = 0.0
+        for push in scenario.pushes:
+            if push.active(t):
+                d.xfrc_applied[world.pelvis, :3] += push.force_N
+        world.drive(t)
+        mujoco.mj_step(m, d)
+
+        # --- bookkeeping after the step ---
+        t = d.time
+        x = float(d.qpos[0])
+        height, surface = world.surface_height_under(x, t)
+        v_surface = surface.velocity_x(t)
+        v_rel = float(d.qvel[0]) - v_surface
+        log.distance[surface.name] = log.distance.get(surface.name, 0.0) + v_rel * dt
+        log.time_on[surface.name] = log.time_on.get(surface.name, 0.0) + dt
+        joint_torque = gear * d.actuator_force
+        for i, name in enumerate(actuators):
+            log.max_joint_torque[name] = max(
+                log.max_joint_torque.get(name, 0.0), abs(float(joint_torque[i]))
+            )
+        feet, bad = contacts.scan(d)
+        for side in SIDES:
+            if feet[side]:
+                log.max_stance_ankle[side] = max(
+                    log.max_stance_ankle[side], abs(float(joint_torque[toe[side]]))
+                )
+                since = in_flight_since[side]
+                if since is not None and t - since >= MIN_FLIGHT_S:
+                    log.touchdowns[side] += 1
+                in_flight_since[side] = None
+            elif in_flight_since[side] is None:
+                in_flight_since[side] = t
+        pelvis_height = float(d.qpos[2]) - height
+        if step % log_every == 0:
+            connect = float(connect_errors(m, d).max()) if m.neq else 0.0
+            log.max_connect_error_m = max(log.max_connect_error_m, connect)
+            log.rows.append(
+                [
+                    t,
+                    x,
+                    float(d.qpos[1]),
+                    pelvis_height,
+                    float(d.qvel[0]),
+                    v_rel,
+                    scenario.robot.speed_profile_mps.value(t),
+                    float(joint_torque[toe["left"]]),
+                    float(joint_torque[toe["right"]]),
+                    float(feet["left"]),
+                    float(feet["right"]),
+                    connect,
+                ]
+            )
+        if video is not None:
+            video.maybe_capture(t)
+        if pelvis_height < FALL_HEIGHT_M:
+            fall = {
+                "time_s": t,
+                "reason": f"pelvis {pelvis_height:.3f} m above {surface.name} "
+                f"(< {FALL_HEIGHT_M} m)",
+            }
+        elif bad is not None:
+            fall = {"time_s": t, "reason": f"{bad} touched the ground"}
+        if fall is not None:
+            break
+    wall = time.perf_counter() - wall0
+    simulated = (step + 1) * dt
+
+    metrics = _metrics(scenario, cassie, controller_name, seed, log, fall, simulated, wall, dt)
+    metrics["video"] = (
+        video.finish() if video is not None else {"written": False, "reason": "not requested"}
+    )
+    _write_csv(out_dir / "timeseries.csv", log.rows)
+    if plots:
+        from gaitlib.sim.plots import write_plots
+
+        metrics["plots"] = write_plots(
+            out_dir, np.array(log.rows), _COLUMNS, scenario, ANKLE_TORQUE_BAND_NM
+        )
+    _write_json(out_dir / "metrics.json", metrics)
+    return metrics
+
+
+def _speed_error(rows: np.ndarray, dt_log: float) -> float:
+    """Mean |window-averaged speed relative to the surface − command| [m/s]."""
+    if rows.size == 0:
+        return 0.0
+    v_rel, cmd = (
+        rows[:, _COLUMNS.index("pelvis_speed_rel_surface_mps")],
+        rows[:, _COLUMNS.index("commanded_speed_mps")],
+    )
+    n = max(1, min(round(SPEED_WINDOW_S / dt_log), len(v_rel)))
+    kernel = np.ones(n)
+    # Centred moving average; near the ends it averages the samples that exist.
+    averaged = np.convolve(v_rel, kernel, mode="same") / np.convolve(
+        np.ones_like(v_rel), kernel, mode="same"
+    )
+    return float(np.mean(np.abs(averaged - cmd)))
+
+
+def _metrics(scenario, cassie, controller_name, seed, log, fall, simulated, wall, dt) -> dict:
+    rows = np.array(log.rows) if log.rows else np.zeros((0, len(_COLUMNS)))
+    return {
+        "schema": METRICS_SCHEMA,
+        "schema_version": METRICS_VERSION,
+        "scenario": scenario.name,
+        "scenario_file": str(scenario.path) if scenario.path else None,
+        "controller": controller_name,
+        "seed": seed,
+        "model": {
+            "source": str(cassie.source),
+            "generated": cassie.generated,
+            "sha256": cassie.sha256,
+            "timestep_s": dt,
+        },
+        "duration_s": scenario.duration_s,
+        "simulated_s": simulated,
+        "fell": fall is not None,
+        "fall_time_s": fall["time_s"] if fall else None,
+        "fall_reason": fall["reason"] if fall else None,
+        "distance_rel_surface_m": {k: round(v, 6) for k, v in log.distance.items()},
+        "time_on_surface_s": {k: round(v, 6) for k, v in log.time_on.items()},
+        "mean_speed_error_mps": _speed_error(rows, 1.0 / LOG_HZ),
+        "steps_taken": int(sum(log.touchdowns.values())),
+        "steps_taken_by_side": dict(log.touchdowns),
+        "max_stance_ankle_torque_Nm": max(log.max_stance_ankle.values()),
+        "max_stance_ankle_torque_by_side_Nm": dict(log.max_stance_ankle),
+        "ankle_torque_band_Nm": ANKLE_TORQUE_BAND_NM,
+        "max_joint_torque_Nm": dict(log.max_joint_torque),
+        "max_connect_error_m": log.max_connect_error_m,
+        "real_time_factor": simulated / wall if wall > 0 else None,
+        "wall_time_s": wall,
+    }
+
+
+def _write_csv(path: Path, rows: list[list[float]]) -> None:
+    tmp = path.with_suffix(".csv.tmp")
+    with tmp.open("w", newline="", encoding="utf-8") as f:
+        writer = csv.writer(f)
+        writer.writerow(_COLUMNS)
+        writer.writerows([f"{v:.6g}" for v in row] for row in rows)
+    os.replace(tmp, path)
+
+
+def simulate(
+    scenario_path: Path | str,
+    library: Path | str | None = None,
+    mjcf: Path | str | None = None,
+    controller: str = "standing",
+    out_dir: Path | str = "sim_out",
+    seed: int | None = None,
+    render: bool = False,
+) -> dict:
+    """Run one scenario file: the function behind ``gaitlib simulate``.
+
+    Args:
+        scenario_path: Scenario TOML file.
+        library: Gait library for the walking controller (not used by ``standing``).
+        mjcf: A user's Agility-style MJCF instead of gaitlib's generated Cassie.
+        controller: Controller name (:data:`CONTROLLERS`).
+        out_dir: Output folder.
+        seed: Noise seed; ``None`` uses the scenario's.
+        render: Also try to write ``video.mp4``.
+
+    Returns:
+        The metrics written to ``out_dir/metrics.json``.
+
+    Raises:
+        ScenarioError, ModelError, SimulationError: bad scenario, model or controller.
+    """
+    scenario = load_scenario(scenario_path)
+    cassie = load_mujoco_model(mjcf)
+    return run_scenario(
+        scenario, controller, out_dir, seed, cassie=cassie, library=library, render=render
+    )

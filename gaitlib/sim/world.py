@@ -1,0 +1,224 @@
+"""Build the MuJoCo world of a scenario around the robot, and drive its moving surfaces.
+
+Every surface is a box whose top face is the walking surface:
+
+* ground: a static box of the world body, tilted by its constant incline about its start edge;
+* treadmill and walkway: a chain ``world → {name}-frame`` (hinge about -y through the pivot,
+  the incline) ``→ {name}-belt`` (slide along the surface, the belt) ``→`` box. Both joints are
+  kinematic: before every step :meth:`World.drive` sets the hinge to the incline profile (angle
+  and rate) and the slide to the belt speed. Their huge armature keeps the robot's contact forces
+  from changing those velocities within a step, so the feet are carried by friction against a
+  surface that really moves. A belt is the same everywhere along itself, so the slide position
+  is put back to 0 each step (at most ``speed × 0.5 ms``, 1.1 mm at 2.2 m/s): an endless belt,
+  not geometry teleported under the feet.
+
+Below everything a floor catches what falls into a gap (1 m under the lowest surface).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from gaitlib.sim.errors import SimulationError
+from gaitlib.sim.model import MujocoCassie
+from gaitlib.sim.names import GEOM_GROUP_GROUND, PELVIS_BODY, contact_bits, ground_conaffinity
+from gaitlib.sim.scenario import Scenario, Surface
+
+BOX_THICKNESS_M = 0.2
+KINEMATIC_ARMATURE = 1e6  # [kg] or [kg·m²]: makes a driven joint insensitive to contact forces
+FLOOR_DEPTH_M = 1.0
+FLOOR_GEOM = "gaitlib-floor"
+_RGBA = {
+    "ground": (0.6, 0.6, 0.55, 1),
+    "treadmill": (0.25, 0.25, 0.3, 1),
+    "walkway": (0.3, 0.4, 0.6, 1),
+}
+
+
+@dataclass(frozen=True)
+class _Belt:
+    surface: Surface
+    hinge_qpos: int
+    hinge_dof: int
+    slide_qpos: int
+    slide_dof: int
+
+
+class World:
+    """A compiled scenario world: ``model`` and ``data``, robot and surfaces.
+
+    Attributes:
+        model: The compiled world (robot first, so the robot's qpos/qvel come first).
+        data: Its state.
+        ground_geoms: Geom ids of every surface and of the floor below them.
+    """
+
+    def __init__(self, cassie: MujocoCassie, scenario: Scenario, extra_bodies=None) -> None:
+        self.scenario = scenario
+        spec = cassie.spec()
+        for key in list(spec.keys):  # keyframes no longer fit once the world adds joints
+            spec.delete(key)
+        spec.worldbody.add_light(pos=[0, -2, 4], dir=[0, 0.45, -0.9], diffuse=[0.8] * 3)
+        ground = [self._add_surface(spec, surface) for surface in scenario.surfaces]
+        lowest = min(s.height_at(x, 0.0) for s in scenario.surfaces for x in s.extent_x(0.0))
+        floor = spec.worldbody.add_geom(
+            name=FLOOR_GEOM,
+            type=mujoco.mjtGeom.mjGEOM_PLANE,
+            size=[0, 0, 1],
+            pos=[0, 0, lowest - FLOOR_DEPTH_M],
+            rgba=[0.3, 0.3, 0.3, 1],
+        )
+        self._collide(floor)
+        ground.append(FLOOR_GEOM)
+        if extra_bodies is not None:
+            extra_bodies(spec)
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.ground_geoms = frozenset(m.geom(name).id for name in ground)
+        self.pelvis = m.body(PELVIS_BODY).id
+        self._belts = []
+        for surface in scenario.surfaces:
+            if surface.moving:
+                hinge, slide = m.joint(f"{surface.name}-incline"), m.joint(f"{surface.name}-belt")
+                self._belts.append(
+                    _Belt(
+                        surface,
+                        hinge.qposadr[0],
+                        hinge.dofadr[0],
+                        slide.qposadr[0],
+                        slide.dofadr[0],
+                    )
+                )
+        self.robot_nq = cassie.model.nq
+        self.robot_nv = cassie.model.nv
+
+    # --- building ---------------------------------------------------------------------------
+    @staticmethod
+    def _collide(geom) -> None:
+        geom.contype = contact_bits()[0]
+        geom.conaffinity = ground_conaffinity()
+        geom.condim = 3
+        geom.group = GEOM_GROUP_GROUND
+
+    def _add_surface(self, spec: mujoco.MjSpec, surface: Surface) -> str:
+        """Add one surface; returns its geom name."""
+        behind = surface.pivot_x_m - surface.start_x_m
+        centre_along = 0.5 * surface.length_m - behind  # box centre from the pivot, along it
+        size = [0.5 * surface.length_m, 0.5 * surface.width_m, 0.5 * BOX_THICKNESS_M]
+        rgba = _RGBA[surface.kind.value]
+        name = f"{surface.name}-surface"
+        if not surface.moving:
+            a = surface.incline_rad(0.0)
+            # Rotation about -y by the incline: the top face rises along +x.
+            local = np.array([centre_along, 0.0, -0.5 * BOX_THICKNESS_M])
+            R = np.array([[math.cos(a), 0, -math.sin(a)], [0, 1, 0], [math.sin(a), 0, math.cos(a)]])
+            pos = np.array([surface.pivot_x_m, 0.0, surface.height_m]) + R @ local
+            quat = np.zeros(4)
+            mujoco.mju_mat2Quat(quat, R.ravel())
+            geom = spec.worldbody.add_geom(
+                name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=size, pos=pos, quat=quat, rgba=rgba
+            )
+        else:
+            frame = spec.worldbody.add_body(
+                name=f"{surface.name}-frame",
+                pos=[surface.pivot_x_m, 0.0, surface.height_m],
+                gravcomp=1,
+            )
+            frame.add_joint(
+                name=f"{surface.name}-incline",
+                type=mujoco.mjtJoint.mjJNT_HINGE,
+                axis=[0, -1, 0],
+                armature=KINEMATIC_ARMATURE,
+            )
+            frame.add_geom(
+                type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                size=[0.01],
+                contype=0,
+                conaffinity=0,
+                mass=1.0,
+                group=4,
+            )
+            belt = frame.add_body(name=f"{surface.name}-belt", gravcomp=1)
+            belt.add_joint(
+                name=f"{surface.name}-belt",
+                type=mujoco.mjtJoint.mjJNT_SLIDE,
+                axis=[1, 0, 0],
+                armature=KINEMATIC_ARMATURE,
+            )
+            geom = belt.add_geom(
+                name=name,
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=size,
+                pos=[centre_along, 0.0, -0.5 * BOX_THICKNESS_M],
+                rgba=rgba,
+                mass=1.0,
+            )
+        self._collide(geom)
+        geom.friction = [surface.friction, 0.005, 0.0001]
+        return name
+
+    # --- running ----------------------------------------------------------------------------
+    def drive(self, t: float) -> None:
+        """Set every moving surface to its incline and belt speed at time ``t`` [s]."""
+        qpos, qvel = self.data.qpos, self.data.qvel
+        for belt in self._belts:
+            s = belt.surface
+            qpos[belt.hinge_qpos] = s.incline_rad(t)
+            qvel[belt.hinge_dof] = s.incline_rate_radps(t)
+            qpos[belt.slide_qpos] = 0.0
+            qvel[belt.slide_dof] = s.direction * s.speed_mps.value(t)
+
+    def place_robot(self, qpos_robot: np.ndarray) -> None:
+        """Put the robot in ``qpos_robot`` (its own layout) at rest at the scenario's start x,
+        its lowest foot collision point on the surface there."""
+        m, d = self.model, self.data
+        d.qpos[: self.robot_nq] = qpos_robot
+        d.qvel[:] = 0.0
+        self.drive(0.0)
+        x = self.scenario.robot.start_x_m
+        d.qpos[0] = x
+        mujoco.mj_kinematics(m, d)
+        surface = self.scenario.surface_at(x, 0.0)
+        assert surface is not None  # checked by Scenario
+        d.qpos[2] += surface.height_at(x, 0.0) - _lowest_foot_point(m, d)
+        mujoco.mj_forward(m, d)
+
+    def surface_speed_x(self, x: float, t: float) -> float:
+        """World-x velocity of the surface under ``x`` at ``t`` [m/s]."""
+        return self.scenario.nearest_surface(x, t).velocity_x(t)
+
+    def surface_height_under(self, x: float, t: float) -> tuple[float, Surface]:
+        """Height [m] and surface under world ``x`` (the nearest edge's surface over a gap)."""
+        surface = self.scenario.nearest_surface(x, t)
+        low, high = surface.extent_x(t)
+        return surface.height_at(min(max(x, low), high), t), surface
+
+
+def _lowest_foot_point(model: mujoco.MjModel, data: mujoco.MjData) -> float:
+    """Lowest z [m] of the colliding capsules, spheres and boxes of the foot bodies."""
+    lowest = math.inf
+    feet = {model.body(f"{side}-foot").id for side in ("left", "right")}
+    for g in range(model.ngeom):
+        if model.geom_bodyid[g] not in feet or not (
+            model.geom_contype[g] or model.geom_conaffinity[g]
+        ):
+            continue
+        kind, size = model.geom_type[g], model.geom_size[g]
+        centre, R = data.geom_xpos[g], data.geom_xmat[g].reshape(3, 3)
+        if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+            z = centre[2] - size[0]
+        elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+            z = centre[2] - abs(R[2, 2]) * size[1] - size[0]
+        elif kind == mujoco.mjtGeom.mjGEOM_BOX:
+            z = centre[2] - np.abs(R[2, :]) @ size
+        else:
+            continue
+        lowest = min(lowest, float(z))
+    if not math.isfinite(lowest):
+        raise SimulationError("the foot bodies have no capsule, sphere or box to stand on")
+    return lowest

@@ -1,0 +1,198 @@
+"""Scenario files: every shipped one validates; bad ones are refused naming the file and key."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.interpolate import CubicHermiteSpline
+
+from gaitlib.errors import GaitlibError
+from gaitlib.sim.errors import ScenarioError
+from gaitlib.sim.profile import PEAK_ACCEL_FACTOR, PEAK_RATE_FACTOR, Profile
+from gaitlib.sim.scenario import (
+    MAX_INCLINE_ACCEL_DEGPS2,
+    SurfaceKind,
+    load_scenario,
+)
+
+RECIPES = Path(__file__).resolve().parent.parent / "recipes" / "scenarios"
+SHIPPED = sorted(RECIPES.glob("*.toml"))
+
+MINIMAL = """
+schema_version = 1
+name = "t"
+duration_s = 2.0
+
+[robot]
+start_x_m = 0.0
+
+[[surfaces]]
+name = "ground"
+kind = "ground"
+start_x_m = -1.0
+length_m = 2.0
+"""
+
+
+def test_the_paper_scenarios_are_all_shipped():
+    """Flat sweep, four inclines, 0-20-0, ground-to-treadmill at four inclines, three walkways."""
+    names = {p.stem for p in SHIPPED}
+    expected = {f"treadmill_flat_{v}mps" for v in ("0.5", "1.0", "1.5", "2.0", "2.2")}
+    expected |= {"treadmill_incline_4deg_2.0mps", "treadmill_incline_8deg_2.0mps"}
+    expected |= {"treadmill_incline_15deg_1.5mps", "treadmill_incline_20deg_1.5mps"}
+    expected |= {"treadmill_incline_0_20_0deg_0.9mps"}
+    expected |= {
+        f"ground_to_treadmill_{d}"
+        for d in ("4deg_2.0mps", "8deg_2.0mps", "15deg_1.5mps", "20deg_1.5mps")
+    }
+    expected |= {f"walkway_{v}mps" for v in ("0.5", "0.8", "1.2")}
+    assert expected <= names
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
+def test_every_shipped_scenario_loads_and_validates(path):
+    """Each recipe parses into a frozen Scenario whose robot starts on a level surface at rest."""
+    scenario = load_scenario(path)
+    assert scenario.path == path and scenario.duration_s > 0
+    start = scenario.surface_at(scenario.robot.start_x_m, 0.0)
+    assert start is not None and start.incline_rad(0.0) == 0.0 and start.velocity_x(0.0) == 0.0
+    for surface in scenario.surfaces:
+        assert surface.incline_profile_deg.peak_acceleration() <= MAX_INCLINE_ACCEL_DEGPS2
+
+
+def test_paper_speeds_and_inclines_are_reached(tmp_path):
+    """The flat 2.2 m/s belt, the 20 deg incline and the 1.2 m/s walkway hold their targets."""
+    flat = load_scenario(RECIPES / "treadmill_flat_2.2mps.toml").surfaces[0]
+    assert flat.kind is SurfaceKind.TREADMILL and flat.speed_mps.value(29.0) == 2.2
+    assert flat.velocity_x(29.0) == pytest.approx(-2.2)  # the belt runs backwards
+    steep = load_scenario(RECIPES / "treadmill_incline_20deg_1.5mps.toml").surfaces[0]
+    assert math.degrees(steep.incline_rad(35.0)) == pytest.approx(20.0)
+    walkway = load_scenario(RECIPES / "walkway_1.2mps.toml").surfaces[1]
+    assert walkway.velocity_x(10.0) == pytest.approx(1.2)  # carries the robot forwards
+    up_down = load_scenario(RECIPES / "treadmill_incline_0_20_0deg_0.9mps.toml").surfaces[0]
+    assert [round(math.degrees(up_down.incline_rad(t)), 9) for t in (4, 25, 50)] == [0, 20, 0]
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "case.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+BAD_CASES = [
+    ("unknown top key", "speed = 1\n" + MINIMAL, "speed"),
+    (
+        "typo in a surface key",
+        MINIMAL.replace("length_m = 2.0", "lenght_m = 2.0"),
+        "surfaces[0].lenght_m",
+    ),
+    ("missing length", MINIMAL.replace("length_m = 2.0", ""), "surfaces[0].length_m"),
+    (
+        "negative length",
+        MINIMAL.replace("length_m = 2.0", "length_m = -2.0"),
+        "surfaces[0].length_m",
+    ),
+    ("string for a number", MINIMAL.replace("duration_s = 2.0", 'duration_s = "2"'), "duration_s"),
+    ("bad kind", MINIMAL.replace('kind = "ground"', 'kind = "lava"'), "surfaces[0].kind"),
+    ("wrong schema", MINIMAL.replace("schema_version = 1", "schema_version = 7"), "schema_version"),
+    ("start over a gap", MINIMAL.replace("start_x_m = 0.0", "start_x_m = 5.0"), "robot.start_x_m"),
+    (
+        "times not increasing",
+        MINIMAL
+        + '\n[[surfaces]]\nname = "belt"\nkind = "walkway"\nstart_x_m = 1.0\nlength_m = 2.0\n'
+        "speed_profile = [[0, 0], [3, 0.5], [2, 0.5]]\n",
+        "surfaces[1].speed_profile[2]",
+    ),
+    (
+        "incline changing too abruptly",
+        MINIMAL
+        + '\n[[surfaces]]\nname = "tm"\nkind = "treadmill"\nstart_x_m = 1.0\nlength_m = 2.0\n'
+        "incline_profile = [[0, 0], [1, 10]]\n",
+        "surfaces[1].incline_profile",
+    ),
+    (
+        "overlapping surfaces",
+        MINIMAL + '\n[[surfaces]]\nname = "g2"\nkind = "ground"\nstart_x_m = 0.5\nlength_m = 2.0\n',
+        "surfaces",
+    ),
+    (
+        "speed on stationary ground",
+        MINIMAL.replace('kind = "ground"', 'kind = "ground"\nspeed_profile = [[0, 1.0]]'),
+        "surfaces[0].speed_profile",
+    ),
+    (
+        "push with four numbers",
+        MINIMAL.replace("duration_s = 2.0", "duration_s = 2.0\npushes = [[1, 0.1, 10, 0]]"),
+        "pushes[0]",
+    ),
+    (
+        "negative push duration",
+        MINIMAL.replace("duration_s = 2.0", "duration_s = 2.0\npushes = [[1, -0.1, 10, 0, 0]]"),
+        "pushes[0].duration_s",
+    ),
+    (
+        "negative noise",
+        MINIMAL + "\n[noise]\njoint_position_rad = -1e-3\n",
+        "noise.joint_position_rad",
+    ),
+    ("unknown noise", MINIMAL + "\n[noise]\nimu_bias = 1e-3\n", "noise.imu_bias"),
+]
+
+
+@pytest.mark.parametrize(("case", "text", "key"), BAD_CASES, ids=[c[0] for c in BAD_CASES])
+def test_bad_scenario_files_are_refused_naming_the_file_and_key(tmp_path, case, text, key):
+    """A ScenarioError (a GaitlibError) whose message names the file and the offending key."""
+    path = _write(tmp_path, text)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    err = info.value
+    assert isinstance(err, GaitlibError)
+    assert err.path == path and err.key == key, str(err)
+    assert str(path) in str(err) and f"[{key}]" in str(err)
+
+
+def test_unreadable_scenario_files_are_refused(tmp_path):
+    """Missing file and broken TOML name the file."""
+    with pytest.raises(ScenarioError, match="not found"):
+        load_scenario(tmp_path / "missing.toml")
+    path = _write(tmp_path, "name = [")
+    with pytest.raises(ScenarioError, match="not valid TOML"):
+        load_scenario(path)
+
+
+def test_profile_passes_through_its_knots_with_zero_rate_there():
+    """Values at the knots are the knots; rate and acceleration vanish there."""
+    p = Profile(((0.0, 0.0), (2.0, 1.5), (5.0, -0.5), (6.0, -0.5)))
+    for t, v in p.knots:
+        assert p.value(t) == pytest.approx(v)
+        assert p.rate(t) == pytest.approx(0.0, abs=1e-12)
+    assert p.value(-1.0) == 0.0 and p.value(99.0) == -0.5
+
+
+def test_profile_rate_and_acceleration_match_finite_differences_and_their_bounds():
+    """Analytic derivatives equal central differences; peaks equal 15/8 Δ/T and 10/√3 Δ/T²."""
+    p = Profile(((0.0, 0.0), (4.0, 20.0), (9.0, 5.0)))
+    t = np.linspace(0.01, 8.99, 2001)
+    h = 1e-5
+    fd_rate = [(p.value(x + h) - p.value(x - h)) / (2 * h) for x in t]
+    fd_acc = [(p.rate(x + h) - p.rate(x - h)) / (2 * h) for x in t]
+    assert np.allclose([p.rate(x) for x in t], fd_rate, atol=1e-5)
+    assert np.allclose([p.acceleration(x) for x in t], fd_acc, atol=1e-4)
+    assert max(abs(p.rate(x)) for x in t) == pytest.approx(PEAK_RATE_FACTOR * 20 / 4, rel=1e-3)
+    assert max(abs(p.acceleration(x)) for x in t) == pytest.approx(p.peak_acceleration(), rel=1e-3)
+    assert p.peak_acceleration() == pytest.approx(PEAK_ACCEL_FACTOR * 20 / 16)
+
+
+def test_profile_is_a_c1_hermite_curve_through_its_knots():
+    """Independent reference: scipy's cubic Hermite spline with zero knot slopes has the same
+    knot values and rates (the quintic differs between knots, not at them)."""
+    p = Profile(((0.0, 1.0), (3.0, 2.0), (4.0, 0.0)))
+    ref = CubicHermiteSpline([0.0, 3.0, 4.0], [1.0, 2.0, 0.0], [0.0, 0.0, 0.0])
+    for t in (0.0, 3.0, 4.0):
+        assert p.value(t) == pytest.approx(float(ref(t)))
+        assert p.rate(t) == pytest.approx(float(ref(t, 1)), abs=1e-12)
+    # Symmetry of the smoothstep: the midpoint of a segment is the mean of its knots.
+    assert p.value(1.5) == pytest.approx(1.5)
