@@ -77,12 +77,101 @@ def _cmd_model_convert(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_generate(args: argparse.Namespace) -> int:
+    from gaitlib.errors import ConfigError
+    from gaitlib.optimization.spec import GaitSpec, SolverOptions
+
+    try:
+        spec = GaitSpec(
+            incline_deg=args.incline,
+            speed_mps=args.speed,
+            step_duration_s=args.step_duration,
+            nodes=args.nodes,
+            solver=SolverOptions(print_level=0 if args.quiet else 5),
+        )
+    except ConfigError as err:
+        print(f"gaitlib generate: error: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    warm_path = Path(args.warm_start) if args.warm_start else None
+    if warm_path is not None and not warm_path.is_file():
+        print(
+            f"gaitlib generate: error: warm-start file {warm_path} does not exist", file=sys.stderr
+        )
+        return EXIT_USAGE
+
+    from gaitlib.library import GaitLibrary, default_gait_id
+    from gaitlib.model.cassie import load_cassie
+    from gaitlib.optimization.export import export_gait, solution_from_record, to_gait_record
+    from gaitlib.optimization.solve import optimize_gait
+
+    robot = load_cassie()
+    warm = None
+    if warm_path is not None:
+        library = GaitLibrary.open(warm_path)
+        nearest = min(
+            library.gaits.values(),
+            key=lambda g: (
+                abs(g.incline_deg - spec.incline_deg) / 10 + abs(g.speed_mps - spec.speed_mps)
+            ),
+        )
+        warm = solution_from_record(nearest, robot)
+        if not args.quiet:
+            print(f"warm start from {nearest.gait_id} in {warm_path}")
+    gait_id = args.gait_id or default_gait_id(spec.incline_deg, spec.speed_mps)
+    out = Path(args.out) if args.out else Path("library") / f"{gait_id}.h5"
+    solution = optimize_gait(spec, warm_start=warm, robot=robot)
+    report = solution.verify()
+    if not args.quiet or not report.passed:
+        print(report.table())
+    to_gait_record(solution, report, gait_id)  # raises UnverifiedGaitError before any write
+    out.parent.mkdir(parents=True, exist_ok=True)
+    export_gait(out, solution, report, gait_id=gait_id, provenance={"command": "gaitlib generate"})
+    s = solution.stats
+    print(
+        f"gait {gait_id}: {s.status}, {s.iterations} iterations, {s.wall_time_s:.1f} s "
+        f"({s.setup_time_s:.1f} s setup); worst verified dynamics residual "
+        f"{report['dynamics_node'].value:.2e} N·m "
+        f"(midpoints {report['dynamics_midpoint'].value:.2f}); "
+        f"peak stance-ankle torque {solution.peak_stance_ankle_torque_Nm:.2f} N·m, "
+        f"peak joint torque {solution.peak_joint_torque_Nm:.1f} N·m"
+    )
+    print(f"wrote {out}")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="gaitlib", description="Gait libraries for underactuated bipeds (Cassie)."
     )
     parser.add_argument("--version", action="version", version=f"gaitlib {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    gen = sub.add_parser(
+        "generate", help="optimize one periodic gait and write it to a library file"
+    )
+    gen.add_argument(
+        "--incline", type=_finite_float, default=0.0, help="incline [deg], 0..20 (default 0)"
+    )
+    gen.add_argument(
+        "--speed", type=_finite_float, default=0.5, help="average speed [m/s] (default 0.5)"
+    )
+    gen.add_argument(
+        "--step-duration", type=_finite_float, default=0.4, help="step duration [s] (default 0.4)"
+    )
+    gen.add_argument(
+        "--nodes", type=int, default=10, help="collocation intervals per step (default 10)"
+    )
+    gen.add_argument(
+        "--warm-start", metavar="FILE", help="library file whose nearest gait starts the solve"
+    )
+    gen.add_argument(
+        "--out", metavar="FILE", help="library file to write (default library/<gait id>.h5)"
+    )
+    gen.add_argument(
+        "--gait-id", help="id of the gait in the file (default from incline and speed)"
+    )
+    gen.add_argument("--quiet", action="store_true", help="no solver log, summary only")
+    gen.set_defaults(func=_cmd_generate)
 
     model = sub.add_parser("model", help="inspect or regenerate the robot model")
     model_sub = model.add_subparsers(dest="model_command", required=True, parser_class=_Parser)

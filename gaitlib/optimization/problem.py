@@ -27,7 +27,7 @@ free. Its multipliers ``λ`` map to the physical wrench in the contact frame by
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from math import comb
 
 import casadi as ca
@@ -101,6 +101,21 @@ class GaitProblem:
     cost: ca.MX
     nodes_per_domain: int
     phases: np.ndarray  # (nodes,) phase of each node for the time-based phase
+    params: dict = field(default_factory=dict)  # operating-point parameters of the NLP
+    solver_options: dict | None = None  # set by solve(); a solver is reused while unchanged
+
+    def retarget(self, incline_deg: float, speed_mps: float) -> None:
+        """Aim the same NLP at another incline and speed (no rebuild, no solver set-up).
+
+        Raises:
+            ConfigError: the new values are outside the allowed ranges.
+        """
+        self.spec = replace(self.spec, incline_deg=incline_deg, speed_mps=speed_mps)
+        beta = self.spec.incline_rad
+        self.opti.set_value(self.params["normal"], terrain_normal(beta))
+        self.opti.set_value(self.params["slope"], slope_direction(beta))
+        self.opti.set_value(self.params["tan_incline"], math.tan(beta))
+        self.opti.set_value(self.params["speed"], speed_mps)
 
     @property
     def n_variables(self) -> int:
@@ -316,7 +331,15 @@ def build_gait_problem(
     degree = spec.bezier_degree
     B = bernstein_matrix(degree, phases)  # (nodes, degree+1)
     dB0 = bernstein_matrix(degree, np.array([0.0]), 1)[0]
-    normal = terrain_normal(spec.incline_rad)
+    # The operating point is a set of NLP parameters, so one built (and set-up) solver serves
+    # every incline and speed of a library: see GaitProblem.retarget.
+    params = {
+        "normal": opti.parameter(3),
+        "slope": opti.parameter(3),
+        "tan_incline": opti.parameter(),
+        "speed": opti.parameter(),
+    }
+    normal = params["normal"]
     e_y = np.array([0.0, 1.0, 0.0])
     mg = sym.total_mass * GRAVITY
     tau_limit = robot.torque_limits()
@@ -407,12 +430,11 @@ def build_gait_problem(
             weights /= 2.0
         # --- per node
         p_st_0 = f.p_st(q_cols[0])
-        n_dm = ca.DM(normal)
+        n_dm = normal
         wb = BAUMGARTE_RAD_PER_S
         side_sign = side_sign_of(domain.stance)
         if spec.phase is PhaseKind.STATE:
-            direction = slope_direction(spec.incline_rad)
-            xi = [ca.dot(ca.DM(direction), q[:3] - p_st_0) for q in q_cols]
+            xi = [ca.dot(params["slope"], q[:3] - p_st_0) for q in q_cols]
             s_nodes = [(x - xi[0]) / (xi[-1] - xi[0]) for x in xi]
         Qm = ca.horzcat(*q_cols)
         s_row = ca.horzcat(*s_nodes) if spec.phase is PhaseKind.STATE else ca.DM(phases).T
@@ -458,12 +480,12 @@ def build_gait_problem(
         rp = spec.pelvis_roll_pitch_bound_rad
         bd.add(Qm[4:6, :], -rp, rp)
         bd.add(Qm[3, :], -0.2, 0.2)
-        bd.add(Qm[2, :] - Qm[0, :] * math.tan(spec.incline_rad), *spec.pelvis_height_bounds_m)
+        bd.add(Qm[2, :] - Qm[0, :] * params["tan_incline"], *spec.pelvis_height_bounds_m)
         tl = np.repeat((tau_limit / TORQUE_SCALE)[:, None], n_nodes, 1).ravel("F")
         bd.add(U, -tl, tl)
         # ẏ = 0 at the domain start (FROST style)
         if spec.phase is PhaseKind.STATE:
-            dxi0 = ca.dot(ca.DM(slope_direction(spec.incline_rad)), V[:3, 0])
+            dxi0 = ca.dot(params["slope"], V[:3, 0])
             ds_dt = dxi0 / (xi[-1] - xi[0])
         else:
             ds_dt = 1.0 / T
@@ -480,8 +502,8 @@ def build_gait_problem(
 
     # --- impacts and periodicity
     total_time = sum(dv.duration for dv in domains)
-    shift = spec.speed_mps * total_time * ca.DM(slope_direction(spec.incline_rad))
-    n_dm = ca.DM(normal)
+    shift = params["speed"] * total_time * params["slope"]
+    n_dm = normal
     for i, impact in enumerate(system.impacts):
         pre, post = domains[i], domains[(i + 1) % len(domains)]
         impulse = IMPULSE_SCALE * opti.variable(N_CONTACT + 4)
@@ -520,7 +542,7 @@ def build_gait_problem(
         else:
             opti.subject_to(opti.bounded(lb, g, ub))
     opti.minimize(cost)
-    return GaitProblem(
+    problem = GaitProblem(
         spec=spec,
         system=system,
         robot=robot,
@@ -532,4 +554,7 @@ def build_gait_problem(
         cost=cost,
         nodes_per_domain=n_nodes,
         phases=phases,
+        params=params,
     )
+    problem.retarget(spec.incline_deg, spec.speed_mps)
+    return problem

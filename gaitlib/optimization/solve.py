@@ -8,14 +8,15 @@ which names IPOPT's status and the constraint group with the largest violation.
 
 from __future__ import annotations
 
-import os
 import time
 from collections.abc import Callable
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
 
 from gaitlib.errors import GaitlibError
+from gaitlib.model.cassie import CassieModel, load_cassie
 from gaitlib.model.symbolic import GRAVITY
 from gaitlib.optimization.initial_guess import DomainGuess, kinematic_guess
 from gaitlib.optimization.problem import (
@@ -23,9 +24,11 @@ from gaitlib.optimization.problem import (
     TORQUE_SCALE,
     GaitProblem,
     _functions,
+    build_gait_problem,
     contact_wrench_from_multipliers,
 )
 from gaitlib.optimization.solution import DomainSolution, GaitSolution, SolverStats
+from gaitlib.optimization.spec import GaitSpec
 
 SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
 
@@ -141,14 +144,13 @@ def solve(
         "print_level": print_level,
         "sb": "yes",
     }
-    if warm_start is not None:
-        ipopt.update({"mu_init": 1e-4, "warm_start_init_point": "yes", "bound_push": 1e-6})
-    problem.opti.solver(
-        "ipopt",
-        {"expand": True, "detect_simple_bounds": True, "print_time": False},
-        ipopt,
-    )
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    if problem.solver_options != ipopt:  # set-up (expansion, derivatives) only when needed
+        problem.opti.solver(
+            "ipopt",
+            {"expand": True, "detect_simple_bounds": True, "print_time": False},
+            ipopt,
+        )
+        problem.solver_options = dict(ipopt)
     failed = None
     try:
         sol = problem.opti.solve()
@@ -214,3 +216,34 @@ def _extract(problem: GaitProblem, value: Callable, stats: SolverStats) -> GaitS
         )
         domains.append(dom)
     return GaitSolution(spec=spec, robot=robot, domains=tuple(domains), stats=stats)
+
+
+COARSE_NODES = 5
+
+
+def optimize_gait(
+    spec: GaitSpec,
+    warm_start: GaitSolution | None = None,
+    *,
+    robot: CassieModel | None = None,
+    coarse_nodes: int = COARSE_NODES,
+    verbose: bool | None = None,
+) -> GaitSolution:
+    """Build and solve ``spec``; without a warm start, solve a coarse mesh first.
+
+    A cold start at 10 intervals per step took IPOPT 774 iterations; solving at
+    ``coarse_nodes`` first and refining took 59 + 20.
+    """
+    robot = robot or load_cassie()
+    show = spec.solver.print_level > 0 if verbose is None else verbose
+    stages = (
+        [replace(spec, nodes=coarse_nodes)]
+        if warm_start is None and spec.nodes > coarse_nodes
+        else []
+    )
+    for stage in [*stages, spec]:
+        problem = build_gait_problem(stage, robot)
+        if show:
+            print(problem.summary(), flush=True)
+        warm_start = solve(problem, warm_start=warm_start, verbose=verbose)
+    return warm_start
