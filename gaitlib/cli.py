@@ -71,9 +71,11 @@ def _cmd_model_info(args: argparse.Namespace) -> int:
 
 def _cmd_model_convert(args: argparse.Namespace) -> int:
     from gaitlib.model.convert import write_design_model
+    from gaitlib.sim.mjcf import write_cassie_mjcf
 
     urdf, toml = write_design_model(Path(args.out))
-    print(f"wrote {urdf}\nwrote {toml}")
+    mjcf = write_cassie_mjcf(Path(args.out))
+    print(f"wrote {urdf}\nwrote {toml}\nwrote {mjcf}")
     return EXIT_OK
 
 
@@ -139,6 +141,31 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    scenario = Path(args.scenario)
+    if not scenario.is_file():
+        print(f"gaitlib simulate: error: scenario file {scenario} does not exist", file=sys.stderr)
+        return EXIT_USAGE
+    from gaitlib.sim import simulate
+
+    metrics = simulate(
+        scenario,
+        library=args.library,
+        mjcf=args.mjcf,
+        controller=args.controller,
+        out_dir=args.out,
+        seed=args.seed,
+        render=args.render,
+    )
+    fell = metrics.get("fell")
+    print(f"{scenario.name}: {'FELL' if fell else 'no fall'}; results in {args.out}")
+    keys = ("fall_time_s", "fall_reason", "distance_rel_surface_m", "mean_speed_error_mps")
+    for key in (*keys, "steps_taken", "max_stance_ankle_torque_Nm", "real_time_factor"):
+        if key in metrics:
+            print(f"  {key} = {metrics[key]}")
+    return EXIT_FAILURE if fell and args.fail_on_fall else EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="gaitlib", description="Gait libraries for underactuated bipeds (Cassie)."
@@ -173,12 +200,24 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--quiet", action="store_true", help="no solver log, summary only")
     gen.set_defaults(func=_cmd_generate)
 
+    sim = sub.add_parser("simulate", help="run a MuJoCo scenario with a controller")
+    sim.add_argument("scenario", help="scenario TOML file (see recipes/scenarios/)")
+    sim.add_argument("--library", help="gait library file for the walking controller")
+    sim.add_argument("--mjcf", help="your own Agility-style MJCF instead of gaitlib's model")
+    sim.add_argument("--controller", default="standing", help="controller name (default standing)")
+    sim.add_argument("--out", default="sim_out", help="output folder (default sim_out)")
+    sim.add_argument("--seed", type=int, help="noise seed (default: the scenario's)")
+    sim.add_argument("--render", action="store_true", help="also write video.mp4 if possible")
+    sim.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot falls")
+    sim.set_defaults(func=_cmd_simulate)
+
     model = sub.add_parser("model", help="inspect or regenerate the robot model")
     model_sub = model.add_subparsers(dest="model_command", required=True, parser_class=_Parser)
     info = model_sub.add_parser("info", help="print DoF, actuators, mass and joint limits")
     info.set_defaults(func=_cmd_model_info)
     convert = model_sub.add_parser(
-        "convert", help="regenerate cassie.urdf and cassie.toml from example-robot-data"
+        "convert",
+        help="regenerate cassie.urdf, cassie.toml and cassie_mujoco.xml from example-robot-data",
     )
     convert.add_argument(
         "--out", default="models/cassie", help="output folder (default: models/cassie)"
