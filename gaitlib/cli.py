@@ -89,7 +89,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
             speed_mps=args.speed,
             step_duration_s=args.step_duration,
             nodes=args.nodes,
-            solver=SolverOptions(print_level=0 if args.quiet else 5),
+            solver=SolverOptions(print_level=0 if args.quiet else 5, max_iter=args.max_iter),
         )
     except ConfigError as err:
         print(f"gaitlib generate: error: {err}", file=sys.stderr)
@@ -188,6 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument(
         "--nodes", type=int, default=10, help="collocation intervals per step (default 10)"
     )
+    gen.add_argument("--max-iter", type=int, default=1000, help="IPOPT iteration limit")
     gen.add_argument(
         "--warm-start", metavar="FILE", help="library file whose nearest gait starts the solve"
     )

@@ -184,3 +184,22 @@ def test_generate_refuses_bad_input_with_exit_code_two(args, tmp_path):
     assert result.returncode == 2, result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
     assert not out.exists()
+
+
+@pytest.mark.slow
+def test_generate_solver_failure_exits_one_names_the_status_and_writes_nothing(tmp_path):
+    """An iteration limit too small to converge: exit 1, IPOPT status and worst group named."""
+    out = tmp_path / "g.h5"
+    result = subprocess.run(
+        [
+            *(sys.executable, "-m", "gaitlib.cli", "generate", "--nodes", "3"),
+            *("--max-iter", "2", "--quiet", "--out", str(out)),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert result.returncode == 1, result.stdout + result.stderr
+    assert "Maximum_Iterations_Exceeded" in result.stderr
+    assert "group '" in result.stderr
+    assert not out.exists()

@@ -144,6 +144,8 @@ def solve(
         "print_level": print_level,
         "sb": "yes",
     }
+    if warm_start is not None:  # start close to the optimum: small barrier, keep the point
+        ipopt.update({"mu_init": 1e-4, "warm_start_init_point": "yes", "bound_push": 1e-6})
     if problem.solver_options != ipopt:  # set-up (expansion, derivatives) only when needed
         problem.opti.solver(
             "ipopt",
