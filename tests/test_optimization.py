@@ -104,12 +104,17 @@ def test_coarse_twenty_degree_gait_converges_and_verifies(steep_solution):
 
 
 @pytest.mark.slow
-def test_gait_is_periodic_and_the_ankle_cost_keeps_ankle_torque_small(flat_solution):
-    """The state after the second impact repeats the start; the stance ankle barely works."""
+def test_gait_is_periodic_symmetric_and_the_ankle_cost_keeps_ankle_torque_small(flat_solution):
+    """After two impacts the state repeats; both steps have the nominal length; the stance
+    ankle motor barely works."""
     d0, d1 = flat_solution.domains
     shift = flat_solution.spec.speed_mps * (d0.duration_s + d1.duration_s)
     np.testing.assert_allclose(d1.q[-1, 0] - d0.q[0, 0], shift, atol=1e-6)
     np.testing.assert_allclose(d1.q[-1, 3:], d0.q[0, 3:], atol=1e-6)
+    for d in flat_solution.domains:
+        step = d.outputs[-1, 5]  # swing_foot_x at touchdown: swing - stance contact point
+        assert step == pytest.approx(flat_solution.spec.step_length_m, abs=1e-6), d.stance
+        assert d.outputs[-1, 6] * (1 if d.stance is Side.RIGHT else -1) > 0.1, "feet apart"
     assert flat_solution.peak_stance_ankle_torque_Nm < 5.0
     assert flat_solution.peak_torque_ratio <= 1.0 + 1e-6
 

@@ -28,7 +28,7 @@ from gaitlib.optimization.problem import (
 )
 
 NOMINAL_STEP_WIDTH_M = 0.27
-NOMINAL_PELVIS_HEIGHT_M = 0.92
+NOMINAL_PELVIS_HEIGHT_M = 0.90
 PELVIS_AHEAD_OF_COM_M = 0.03
 
 
@@ -40,9 +40,7 @@ class DomainGuess:
     v: np.ndarray
     a: np.ndarray
     tau: np.ndarray  # (nodes, 10)
-    wrench: (
-        np.ndarray
-    )  # (nodes, 5) contact multipliers (see problem.contact_wrench_from_multipliers)
+    multipliers: np.ndarray  # (nodes, 5) stance contact multipliers (see problem.py)
     internal: np.ndarray  # (nodes, 4)
     alpha: np.ndarray  # (9, degree + 1)
     duration: float
@@ -117,19 +115,19 @@ def kinematic_guess(problem: GaitProblem) -> list[DomainGuess]:
         v = np.gradient(q, t, axis=0)
         a = np.gradient(v, t, axis=0)
         f = _functions(sym)[domain.stance]
-        tau, wrench, internal = [], [], []
+        tau, multipliers, internal = [], [], []
         for qk, vk, ak in zip(q, v, a, strict=True):
             J_all = np.array(f.J_phi(qk, normal))  # stance contact (5) then internal (4) rows
             rhs = np.array(sym.inverse_dynamics(qk, vk, ak)).ravel()
             x = np.linalg.lstsq(np.hstack([B, J_all.T]), rhs, rcond=None)[0]
             nu = B.shape[1]
             tau.append(x[:nu])
-            wrench.append(x[nu : nu + 5])
+            multipliers.append(x[nu : nu + 5])
             internal.append(x[nu + 5 :])
         y = np.array([np.array(f.h(qk)).ravel() for qk in q]).T
         alpha = fit(s, y, spec.bezier_degree)
         guesses.append(
-            DomainGuess(q, v, a, np.array(tau), np.array(wrench), np.array(internal), alpha, T)
+            DomainGuess(q, v, a, np.array(tau), np.array(multipliers), np.array(internal), alpha, T)
         )
     del n_nodes
     return guesses

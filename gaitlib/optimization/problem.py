@@ -79,7 +79,7 @@ class DomainVariables:
     v: ca.MX
     a: ca.MX
     tau: ca.MX
-    wrench: ca.MX
+    multipliers: ca.MX  # stance contact multipliers λ (wrench via contact_wrench_from_multipliers)
     internal: ca.MX
     alpha: ca.MX
     duration: ca.MX | float
@@ -499,6 +499,11 @@ def build_gait_problem(
         g.add(v_n, *spec.landing_velocity_bounds_mps)
         g.add(ca.sumsqr(v_sw - v_n * n_dm), 0.0, spec.landing_tangential_speed_mps**2)
         g.add(width, *spec.step_width_bounds_m)
+        # Equal steps: each touchdown one step length ahead of the stance foot along the slope.
+        # Periodicity alone fixes only the stride (the sum of two steps) and admits gaits with
+        # one foot always in front.
+        step = f.p_sw(q_cols[-1]) - f.p_st(q_cols[-1])
+        g.add(ca.dot(params["slope"], step) - params["speed"] * T)
 
     # --- impacts and periodicity
     total_time = sum(dv.duration for dv in domains)

@@ -15,6 +15,7 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 
+from gaitlib.bezier import fit
 from gaitlib.errors import GaitlibError
 from gaitlib.model.cassie import CassieModel, load_cassie
 from gaitlib.model.symbolic import GRAVITY
@@ -71,13 +72,21 @@ def _guess_from_solution(problem: GaitProblem, solution: GaitSolution) -> list[D
                 v=res(d.v),
                 a=res(d.a),
                 tau=res(d.tau),
-                wrench=res(d.contact_multipliers),
+                multipliers=res(d.contact_multipliers),
                 internal=res(d.internal_forces),
-                alpha=d.alpha,
+                alpha=_alpha_for(problem, d, res),
                 duration=d.duration_s,
             )
         )
     return out
+
+
+def _alpha_for(problem: GaitProblem, d: DomainSolution, resample: Callable) -> np.ndarray:
+    """The domain's Bézier coefficients, refitted when the degree changes."""
+    degree = problem.spec.bezier_degree
+    if d.alpha.shape[1] == degree + 1:
+        return d.alpha
+    return fit(problem.phases, resample(d.outputs).T, degree)
 
 
 def _set_initial(problem: GaitProblem, guesses: list[DomainGuess]) -> None:
@@ -89,7 +98,7 @@ def _set_initial(problem: GaitProblem, guesses: list[DomainGuess]) -> None:
         opti.set_initial(raw["v"], g.v.T)
         opti.set_initial(raw["a"], g.a.T / ACCELERATION_SCALE)
         opti.set_initial(raw["u"], g.tau.T / TORQUE_SCALE)
-        opti.set_initial(raw["w"], g.wrench.T / mg)
+        opti.set_initial(raw["w"], g.multipliers.T / mg)
         opti.set_initial(raw["l"], g.internal.T / TORQUE_SCALE)
         opti.set_initial(raw["alpha"], g.alpha)
         if raw["T"] is not None:
@@ -188,7 +197,7 @@ def _extract(problem: GaitProblem, value: Callable, stats: SolverStats) -> GaitS
     t_start = 0.0
     for dv in problem.domains:
         q = np.array(value(ca.horzcat(*dv.q))).T
-        lam = np.array(value(dv.wrench)).T
+        lam = np.array(value(dv.multipliers)).T
         wrench = np.array(
             [
                 np.array(

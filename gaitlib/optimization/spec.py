@@ -131,7 +131,7 @@ class GaitSpec:
     min_normal_force_fraction: float = 0.1
     clearance_m: float = 0.10
     step_width_bounds_m: tuple[float, float] = (0.18, 0.40)
-    pelvis_height_bounds_m: tuple[float, float] = (0.75, 1.05)
+    pelvis_height_bounds_m: tuple[float, float] = (0.80, 0.95)
     pelvis_roll_pitch_bound_rad: float = 0.2
     landing_velocity_bounds_mps: tuple[float, float] = (-0.6, -0.02)
     landing_tangential_speed_mps: float = 0.5
