@@ -166,6 +166,69 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_FAILURE if fell and args.fail_on_fall else EXIT_OK
 
 
+def _cmd_build(args: argparse.Namespace) -> int:
+    from gaitlib.library.build import build_library
+
+    if args.workers < 1:
+        print("gaitlib build: error: --workers must be >= 1", file=sys.stderr)
+        return EXIT_USAGE
+    report = build_library(
+        args.recipe,
+        args.out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        command="gaitlib build " + " ".join(sys.argv[2:]),
+    )
+    print(report.summary())
+    return EXIT_OK if report.ok else EXIT_FAILURE
+
+
+def _cmd_inspect(args: argparse.Namespace) -> int:
+    from gaitlib.library.inspect import inspect_library
+
+    print(inspect_library(args.file))
+    return EXIT_OK
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from gaitlib.library.inspect import validate_library
+
+    ok, text = validate_library(args.file)
+    print(text)
+    return EXIT_OK if ok else EXIT_FAILURE
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from gaitlib.library.plots import plot_library
+
+    for path in plot_library(args.file, gait_id=args.gait, out_dir=args.out):
+        print(f"wrote {path}")
+    return EXIT_OK
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from gaitlib.library.exports import export_library
+
+    print(f"wrote {export_library(args.file, format=args.format, out=args.out)}")
+    return EXIT_OK
+
+
+def _cmd_edit(args: argparse.Namespace) -> int:
+    from gaitlib.library.manipulate import edit_gait
+
+    out = edit_gait(
+        args.file,
+        args.gait,
+        args.new_id,
+        outputs=tuple(args.outputs),
+        amount=args.amount,
+        n_points=args.n_points,
+        out=args.out,
+    )
+    print(f"wrote {out} (gait {args.new_id}, edited control points, not re-optimized)")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="gaitlib", description="Gait libraries for underactuated bipeds (Cassie)."
@@ -200,6 +263,40 @@ def build_parser() -> argparse.ArgumentParser:
     )
     gen.add_argument("--quiet", action="store_true", help="no solver log, summary only")
     gen.set_defaults(func=_cmd_generate)
+
+    build = sub.add_parser("build", help="build every gait of a recipe into one library file")
+    build.add_argument("recipe", help="recipe TOML file (see recipes/ and docs/recipes.md)")
+    build.add_argument("--out", help="library file (default library/<recipe name>.h5)")
+    group = build.add_mutually_exclusive_group()
+    group.add_argument("--workers", type=int, default=1, help="local Dask worker processes")
+    group.add_argument("--scheduler", help="address of a running Dask scheduler, tcp://…")
+    build.set_defaults(func=_cmd_build)
+
+    inspect = sub.add_parser("inspect", help="table of the gaits in a library file")
+    inspect.add_argument("file")
+    inspect.set_defaults(func=_cmd_inspect)
+    validate = sub.add_parser("validate", help="re-verify every gait from its stored samples")
+    validate.add_argument("file")
+    validate.set_defaults(func=_cmd_validate)
+    plot = sub.add_parser("plot", help="PNG figures of a library's gaits")
+    plot.add_argument("file")
+    plot.add_argument("--gait", help="one gait id (default: all)")
+    plot.add_argument("--out", default="plots", help="output folder (default plots)")
+    plot.set_defaults(func=_cmd_plot)
+    export = sub.add_parser("export", help="Bézier coefficients etc. for embedded controllers")
+    export.add_argument("file")
+    export.add_argument("--format", choices=("json", "mat", "c-header"), default="json")
+    export.add_argument("--out", help="output file (default next to the library)")
+    export.set_defaults(func=_cmd_export)
+    edit = sub.add_parser("edit", help="move swing-foot control points into a new gait id")
+    edit.add_argument("file")
+    edit.add_argument("--gait", required=True, help="source gait id")
+    edit.add_argument("--new-id", required=True, help="id of the edited gait")
+    edit.add_argument("--outputs", nargs="+", default=["swing_foot_x"], help="output rows")
+    edit.add_argument("--amount", type=_finite_float, default=0.5, help="0..1 (default 0.5)")
+    edit.add_argument("--n-points", type=int, help="interior points to move (default all)")
+    edit.add_argument("--out", help="file for the edited gait (default <new id>.h5 beside it)")
+    edit.set_defaults(func=_cmd_edit)
 
     sim = sub.add_parser("simulate", help="run a MuJoCo scenario with a controller")
     sim.add_argument("scenario", help="scenario TOML file (see recipes/scenarios/)")

@@ -29,7 +29,7 @@ from gaitlib.optimization.problem import (
     contact_wrench_from_multipliers,
 )
 from gaitlib.optimization.solution import DomainSolution, GaitSolution, SolverStats
-from gaitlib.optimization.spec import GaitSpec
+from gaitlib.optimization.spec import GaitSpec, PhaseKind, Transcription
 
 SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
 
@@ -158,7 +158,12 @@ def solve(
     if problem.solver_options != ipopt:  # set-up (expansion, derivatives) only when needed
         problem.opti.solver(
             "ipopt",
-            {"expand": True, "detect_simple_bounds": True, "print_time": False},
+            {
+                "expand": True,
+                "detect_simple_bounds": True,
+                "print_time": False,
+                "record_time": True,
+            },
             ipopt,
         )
         problem.solver_options = dict(ipopt)
@@ -171,7 +176,6 @@ def solve(
         value = problem.opti.debug.value
     stats = problem.opti.stats()
     wall = time.perf_counter() - t0
-    t_ipopt = sum(v for k, v in stats.items() if k.startswith("t_wall_") and k != "t_wall_total")
     status = str(stats.get("return_status", "unknown"))
     violations = constraint_violations(problem, value)
     worst_group = max(violations, key=violations.get)
@@ -183,7 +187,7 @@ def solve(
         success=True,
         iterations=iterations,
         wall_time_s=wall,
-        setup_time_s=max(wall - float(stats.get("t_wall_total", t_ipopt)), 0.0),
+        setup_time_s=max(wall - float(stats.get("t_wall_total", wall)), 0.0),
         objective=float(value(problem.cost)),
         max_constraint_violation=violations[worst_group],
         worst_group=worst_group,
@@ -243,15 +247,19 @@ def optimize_gait(
     """Build and solve ``spec``; without a warm start, solve a coarse mesh first.
 
     A cold start at 10 intervals per step took IPOPT 774 iterations; solving at
-    ``coarse_nodes`` first and refining took 59 + 20.
+    ``coarse_nodes`` first and refining took 59 + 20. Trapezoidal and state-phase
+    problems start from a coarse Hermite-Simpson, time-phase solution.
     """
     robot = robot or load_cassie()
     show = spec.solver.print_level > 0 if verbose is None else verbose
-    stages = (
-        [replace(spec, nodes=coarse_nodes)]
-        if warm_start is None and spec.nodes > coarse_nodes
-        else []
+    # The coarse stage is always Hermite-Simpson with a time phase: cold trapezoidal and
+    # state-phase solves converge poorly from the kinematic guess (1000 iterations without
+    # convergence measured for trapezoidal), but well from a Hermite-Simpson solution.
+    coarse = replace(
+        spec, nodes=coarse_nodes, transcription=Transcription.HERMITE_SIMPSON, phase=PhaseKind.TIME
     )
+    needs_coarse = warm_start is None and (spec.nodes > coarse_nodes or coarse != spec)
+    stages = [coarse] if needs_coarse else []
     for stage in [*stages, spec]:
         problem = build_gait_problem(stage, robot)
         if show:
