@@ -4,7 +4,7 @@ Usage (from the repository root)::
 
     PYTHONPATH=. python scripts/make_figures.py [--library library/paper.h5] [--out docs/figures]
 
-The library defaults to ``library/paper.h5``, else ``library/paper_dev.h5``
+The library defaults to the shipped ``library/paper.h5``
 (:func:`gaitlib.alip.compare.find_library`). The figures are those of
 ``notebooks/01_frost_vs_alip.ipynb``, ``02_bezier_curves.ipynb`` and
 ``03_foot_placement_and_mpc.ipynb``.

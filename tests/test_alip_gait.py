@@ -1,8 +1,9 @@
 """The ALIP models against the optimized full-order gaits of the repository's library.
 
-Uses ``library/paper.h5`` (else ``library/paper_dev.h5``) next to this test file; skipped only
-when neither exists. The bounds below were measured on ``paper_dev.h5`` (flat, 4, 8, 15, 20°
-at 0.5 m/s and marching; 21 samples per step) and are about twice the worst value measured.
+Uses the shipped ``library/paper.h5`` next to this test file; skipped only when it is missing.
+The bounds below were first measured on a development library of the same gaits (flat, 4, 8,
+15, 20° at 0.5 m/s and marching; 21 samples per step) and are about twice the worst value
+measured; the shipped library is well inside them (docs/figures, notebook 01).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Inspecting, validating, plotting, exporting and editing library files.
 
 Most tests use a small synthetic library (random, physically meaningless gaits of Cassie's
-sizes); those that need real physics use the development library ``library/paper_dev.h5`` when
+sizes); those that need real physics use the shipped library ``library/paper.h5`` when
 it is present.
 """
 
@@ -26,9 +26,9 @@ from gaitlib.library.plots import plot_library
 from gaitlib.library.synthetic import synthetic_gait, synthetic_model
 
 ROOT = Path(__file__).resolve().parents[1]
-DEV_LIBRARY = ROOT / "library" / "paper_dev.h5"
+DEV_LIBRARY = ROOT / "library" / "paper.h5"
 needs_dev_library = pytest.mark.skipif(
-    not DEV_LIBRARY.is_file(), reason="library/paper_dev.h5 has not been generated"
+    not DEV_LIBRARY.is_file(), reason="the shipped library/paper.h5 is missing"
 )
 
 POINTS = [(0.0, 0.5), (5.0, 0.5), (5.0, 1.0)]

@@ -61,7 +61,7 @@ __all__ = [
     "nominal_steps",
 ]
 
-LIBRARY_CANDIDATES: tuple[str, ...] = ("library/paper.h5", "library/paper_dev.h5")
+LIBRARY_CANDIDATES: tuple[str, ...] = ("library/paper.h5",)
 """Library files the notebooks and tests use, in order of preference (relative to the repo)."""
 
 _PLANES = (Plane.SAGITTAL, Plane.LATERAL)
@@ -96,8 +96,8 @@ def find_library(
             notebooks' ``LIBRARY`` variable.
         root: Directory the candidates are relative to (default: the repository that holds
             this package, two levels above ``gaitlib/alip``).
-        candidates: Relative paths in order of preference (default ``library/paper.h5``, then
-            ``library/paper_dev.h5``).
+        candidates: Relative paths in order of preference (default ``library/paper.h5``, the
+            shipped library).
 
     Raises:
         LibraryNotFoundError: None of them exists.
