@@ -55,7 +55,18 @@ def _standing(cassie: MujocoCassie, library: Path | None) -> Controller:
     return StandingController(cassie)
 
 
-CONTROLLERS: dict[str, Callable[[MujocoCassie, Path | None], Controller]] = {"standing": _standing}
+def _walking(cassie: MujocoCassie, library: Path | None) -> Controller:
+    from gaitlib.control.walking import WalkingController
+
+    if library is None:
+        raise SimulationError("controller 'walking' needs a gait library; pass --library FILE")
+    return WalkingController(library)
+
+
+CONTROLLERS: dict[str, Callable[[MujocoCassie, Path | None], Controller]] = {
+    "standing": _standing,
+    "walking": _walking,
+}
 
 
 def make_controller(

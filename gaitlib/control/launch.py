@@ -1,0 +1,126 @@
+"""The launch: a double-support weight shift from standing before the first step.
+
+The simulator starts the robot standing on both feet at rest, far from any point of a periodic
+gait. The weight shift moves the CoM sideways towards the first stance foot (right) along a
+smoothstep over ``launch_duration_s``, both feet down, then the first step starts from the
+measured outputs. Two tracking laws (``WalkingConfig.launch_tracking``):
+
+* ``OUTPUT_LINEARIZATION`` (default): the double-support output dynamics
+  (:class:`~gaitlib.control.double_support.DoubleSupportDynamics`: CoM, pelvis attitude)
+  inverted by damped least squares about the torques that hold the start pose statically;
+* ``JOINT_PD``: joint PD to joint targets interpolated towards an IK pose (Newton iterations
+  on the design model) plus those torques.
+
+Measured failures that shaped it are in ``docs/controller.md`` ("Start: the weight shift").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from gaitlib.control.config import Tracking, WalkingConfig
+from gaitlib.control.double_support import DoubleSupportDynamics
+from gaitlib.control.placement import smoothstep
+from gaitlib.model.cassie import CassieModel
+
+__all__ = ["LaunchPlan", "launch_torques", "plan_launch"]
+
+
+@dataclass(frozen=True, eq=False)
+class LaunchPlan:
+    """One weight shift.
+
+    Attributes:
+        t_start_s, t_end_s: Its start and end time [s].
+        y_start, y_end: Double-support outputs (CoM xyz [m], roll, pitch, yaw [rad]) at the
+            start and the wanted ones at the end.
+        q_start: Actuated joint angles at the start (10,) [rad].
+        q_shift: Joint change to the IK pose of ``y_end`` (10,) [rad].
+        hold: Actuator torques that hold the start pose statically (10,) [N·m].
+    """
+
+    t_start_s: float
+    t_end_s: float
+    y_start: np.ndarray
+    y_end: np.ndarray
+    q_start: np.ndarray
+    q_shift: np.ndarray
+    hold: np.ndarray
+
+    def phase(self, t: float) -> float:
+        return (t - self.t_start_s) / (self.t_end_s - self.t_start_s)
+
+
+def plan_launch(
+    robot: CassieModel,
+    dynamics: DoubleSupportDynamics,
+    config: WalkingConfig,
+    first_pitch_rad: float,
+    q: np.ndarray,
+    v: np.ndarray,
+    t0: float,
+) -> LaunchPlan:
+    """Targets of the weight shift from the measured state ``(q, v)`` at ``t0``."""
+    y0, _, A, b, feet = dynamics.evaluate(q, v * 0.0)
+    hold = np.linalg.lstsq(A, -b, rcond=1e-8)[0]
+    target = y0.copy()
+    right, left = feet[1], feet[0]
+    toward_left = math.copysign(1.0, left[1] - right[1])
+    target[1] = right[1] + toward_left * config.launch_com_offset_m
+    target[0] = right[0] + config.launch_com_forward_m
+    if config.launch_pitch_to_gait:
+        target[4] = first_pitch_rad
+    # Newton iterations of the double-support IK, on the design model (kinematics only).
+    q_end = q.copy()
+    zero = np.zeros_like(v)
+    for _ in range(8):
+        error = target - dynamics.evaluate(q_end, zero)[0]
+        if np.abs(error).max() < 1e-5:
+            break
+        q_end = pin.integrate(robot.pinocchio, q_end, dynamics.joint_shift(q_end, zero, error))
+    act = robot.actuator_indices
+    q_joints = q[7:][act - 6]
+    return LaunchPlan(
+        t_start_s=t0,
+        t_end_s=t0 + config.launch_duration_s,
+        y_start=y0,
+        y_end=target,
+        q_start=q_joints,
+        q_shift=q_end[7:][act - 6] - q_joints,
+        hold=hold,
+    )
+
+
+def launch_torques(
+    plan: LaunchPlan,
+    dynamics: DoubleSupportDynamics,
+    config: WalkingConfig,
+    actuator_indices: np.ndarray,
+    joint_gains: tuple[np.ndarray, np.ndarray],
+    q: np.ndarray,
+    v: np.ndarray,
+    s: float,
+) -> np.ndarray:
+    """Joint torques (10,) [N·m] of the weight shift at phase ``s`` (not clipped)."""
+    T = plan.t_end_s - plan.t_start_s
+    w, dw, ddw = smoothstep(s)
+    if config.launch_tracking is Tracking.OUTPUT_LINEARIZATION:
+        y0, y1 = plan.y_start, plan.y_end
+        y, dy, A, b, _ = dynamics.evaluate(q, v)
+        error = y - (y0 + w * (y1 - y0))
+        error[5] = (error[5] + math.pi) % (2 * math.pi) - math.pi  # yaw wraps
+        rate_error = dy - (y1 - y0) * dw / T
+        ydd = (y1 - y0) * ddw / T**2 - config.launch_kp_per_s2 * error
+        ydd -= config.launch_kd_per_s * rate_error
+        lam = config.output_damping
+        H = A.T @ A + lam**2 * np.eye(A.shape[1])
+        return plan.hold + np.linalg.solve(H, A.T @ (ydd - b - A @ plan.hold))
+    kp, kd = joint_gains
+    act = actuator_indices
+    q_target = plan.q_start + w * plan.q_shift
+    rate_target = plan.q_shift * dw / T
+    return plan.hold + kp * (q_target - q[7:][act - 6]) + kd * (rate_target - v[act])

@@ -1,0 +1,145 @@
+"""Foothold corrections of the swing foot: lateral (lookup table) and sagittal (ALIP).
+
+Both move the swing-foot targets of the current step by an offset that is blended in with a
+smoothstep ``w(s) = 3s² − 2s³`` (zero offset, rate and acceleration at s = 0, the full offset at
+s = 1), so the targets stay smooth:
+
+* **lateral** (output 6, swing_foot_y): the paper's foot placement. The gait's lateral
+  :class:`~gaitlib.alip.FootPlacementTable` gives the foothold ``y_des(t_left, θ_lat, L_lat)``
+  that brings the lateral momentum at the end of the next step to its nominal value.
+* **sagittal** (output 5, swing_foot_x): added here so that the robot can walk at a speed other
+  than the gait's (the paper's hardware walked its 0.5 m/s gaits at up to 2.2 m/s). The
+  constant-height ALIP (H = the gait's mean r_c, ℓ = √(g/H)), linearized about the gait,
+  predicts the deviation of the CoM and of L_y at the end of the step from the measured
+  deviation now; the foothold offset makes the deviation of L_y at the end of the next step
+  equal to ``m H (v_cmd − v_gait)``:
+
+      δP = δx_end + (cosh(ℓT) δL_end − m H δv) / (m H ℓ sinh(ℓT))
+
+Footholds are recomputed until ``placement_freeze_phase`` and then held: a late change whips the
+swing foot, and the swing leg's momentum feeds back into the measured L (measured). They are
+low-passed with ``placement_filter_s`` and bounded.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gaitlib.control.config import WalkingConfig
+from gaitlib.control.gaits import ControlDomain, NominalSample
+from gaitlib.control.status import ControllerStatus
+
+__all__ = ["FootholdPlanner", "smoothstep"]
+
+GRAVITY_MPS2 = 9.80665
+DT_S = 0.0005  # the control period the filters are tuned for
+_X, _Y = 5, 6  # swing foot output rows
+
+
+def smoothstep(s: float) -> tuple[float, float, float]:
+    """w, dw/ds, d²w/ds² of 3s² − 2s³ on [0, 1] (held at the ends)."""
+    if s <= 0.0:
+        return 0.0, 0.0, 0.0
+    if s >= 1.0:
+        return 1.0, 0.0, 0.0
+    return 3 * s * s - 2 * s**3, 6 * s - 6 * s * s, 6 - 12 * s
+
+
+class FootholdPlanner:
+    """Foothold offsets of one step (reset at every step start)."""
+
+    def __init__(self, config: WalkingConfig) -> None:
+        self.config = config
+        self.offset_x_m = 0.0
+        self.offset_y_m = 0.0
+
+    def reset(self) -> None:
+        self.offset_x_m = self.offset_y_m = 0.0
+
+    def apply(
+        self,
+        domain: ControlDomain,
+        reduced,
+        s: float,
+        T: float,
+        y_end_m: float,
+        speed_error_mps: float,
+        targets: tuple[np.ndarray, np.ndarray, np.ndarray],
+        status: ControllerStatus,
+        nominal: NominalSample | None = None,
+    ) -> None:
+        """Update the offsets and add them to the targets ``(y_d, ẏ_d, ÿ_d)`` in place.
+
+        Args:
+            domain: The current stance domain.
+            reduced: Measured ALIP state (``.sagittal`` / ``.lateral`` with theta_rad, L, r_m).
+            s: Phase [-].
+            T: Step duration [s].
+            y_end_m: The current step's swing_foot_y target at s = 1 [m].
+            speed_error_mps: Commanded minus gait speed [m/s].
+            targets: Output targets and their first and second time derivatives.
+            status: Where the footholds are reported.
+            nominal: ``domain.nominal(s)`` if the caller has it already.
+        """
+        cfg = self.config
+        yd, dyd, ddyd = targets
+        w, dw, ddw = smoothstep(s)
+        a = DT_S / (DT_S + cfg.placement_filter_s)
+        update = s < cfg.placement_freeze_phase
+        if cfg.lateral_placement:
+            if update:
+                lateral = reduced.lateral
+                try:
+                    y_des = domain.placement.query(T * (1.0 - s), lateral.theta_rad, lateral.L)
+                except Exception:  # a broken table must not stop the tick
+                    y_des = y_end_m
+                    status.count("placement", "lateral table query failed")
+                low, high = cfg.lateral_foothold_range_m
+                y_des = math.copysign(min(max(abs(y_des), low), high), y_end_m)
+                offset = y_des - y_end_m
+                self.offset_y_m += a * (
+                    (offset if math.isfinite(offset) else 0.0) - self.offset_y_m
+                )
+            status.lateral_foothold_m = y_end_m + self.offset_y_m
+            yd[_Y] += self.offset_y_m * w
+            dyd[_Y] += self.offset_y_m * dw / T
+            ddyd[_Y] += self.offset_y_m * ddw / T**2
+        if cfg.sagittal_placement_gain > 0:
+            if update:
+                offset = cfg.sagittal_placement_gain * sagittal_offset(
+                    domain, reduced, s, T, speed_error_mps, nominal
+                )
+                bound = cfg.max_sagittal_offset_m
+                offset = min(max(offset, -bound), bound) if math.isfinite(offset) else 0.0
+                self.offset_x_m += a * (offset - self.offset_x_m)
+            status.sagittal_offset_m = self.offset_x_m
+            yd[_X] += self.offset_x_m * w
+            dyd[_X] += self.offset_x_m * dw / T
+            ddyd[_X] += self.offset_x_m * ddw / T**2
+
+
+def sagittal_offset(
+    domain: ControlDomain,
+    reduced,
+    s: float,
+    T: float,
+    dv: float,
+    sample: NominalSample | None = None,
+) -> float:
+    """ALIP one-step-ahead correction of swing_foot_x [m] (module docstring)."""
+    m = domain.sagittal.mass_kg
+    sample = sample if sample is not None else domain.nominal(s)
+    theta_n, L_n, r_n = sample.theta_sagittal_rad, sample.L_sagittal, sample.r_sagittal_m
+    H = domain.mean_height_m
+    ell = math.sqrt(GRAVITY_MPS2 / H)
+    sag = reduced.sagittal
+    dx = sag.r_m * math.sin(sag.theta_rad) - float(r_n) * math.sin(float(theta_n))
+    dL = sag.L - float(L_n)
+    t_left = T * (1.0 - s)
+    c, sh = math.cosh(ell * t_left), math.sinh(ell * t_left)
+    dx_end = c * dx + sh / (m * H * ell) * dL
+    dL_end = m * H * ell * sh * dx + c * dL
+    C, S = math.cosh(ell * T), math.sinh(ell * T)
+    return dx_end + (C * dL_end - m * H * dv) / (m * H * ell * S)

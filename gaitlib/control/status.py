@@ -1,0 +1,57 @@
+"""What the walking controller reports about itself every tick (for logs, tests, plots)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gaitlib.control.output_dynamics import OUTPUT_NAMES
+
+__all__ = ["ControllerStatus"]
+
+
+@dataclass
+class ControllerStatus:
+    """What the controller is doing (for logs and tests); updated every tick.
+
+    Attributes:
+        time_s: Time of the last tick [s].
+        gait_id: Gait in use.
+        stance: ``"left"`` or ``"right"``.
+        phase: Phase s of the current step [-].
+        steps: Steps taken (touchdowns and forced step ends).
+        incline_estimate_deg: Filtered incline under the stance foot [deg].
+        mpc_status: Status of the last MPC solve (``"off"`` when not used).
+        ankle_moment_nm: Last MPC ankle moment u [N·m].
+        sagittal_offset_m: Last sagittal foothold correction [m].
+        lateral_foothold_m: Last lateral foothold (swing_foot_y target at s = 1) [m].
+        output_error: Last output error y − y_d (9,).
+        alip_state: Last measured (θ_sag [rad], L_sag, θ_lat [rad], L_lat [kg·m²/s]).
+        alip_nominal: The gait's nominal values of the same at the current phase.
+        heading_error_rad: Pelvis yaw minus the start heading [rad].
+        fallbacks: Counts by kind: ``invalid_state``, ``tick_error``, ``mpc``, ``forced_step``,
+            ``gait_missing``, ``placement``.
+        last_fault: Description of the last fault, or ``None``.
+    """
+
+    time_s: float = 0.0
+    gait_id: str = ""
+    stance: str = "right"
+    phase: float = 0.0
+    steps: int = 0
+    incline_estimate_deg: float = 0.0
+    mpc_status: str = "off"
+    ankle_moment_nm: float = 0.0
+    sagittal_offset_m: float = 0.0
+    lateral_foothold_m: float = 0.0
+    output_error: np.ndarray = field(default_factory=lambda: np.zeros(len(OUTPUT_NAMES)))
+    alip_state: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    alip_nominal: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    heading_error_rad: float = 0.0
+    fallbacks: dict[str, int] = field(default_factory=dict)
+    last_fault: str | None = None
+
+    def count(self, kind: str, message: str) -> None:
+        self.fallbacks[kind] = self.fallbacks.get(kind, 0) + 1
+        self.last_fault = f"t={self.time_s:.4f} s {kind}: {message}"

@@ -1,0 +1,577 @@
+"""The walking controller: gait library in, motor torques out, every 0.5 ms.
+
+One tick (:meth:`WalkingController.step`):
+
+1. map the measured state onto the design model (:mod:`gaitlib.control.state_map`);
+2. phase ``s = (t − t_touchdown) / T``; end the step on a touchdown (swing contact point at
+   the ground plane through the stance foot, or the swing knee spring loaded, after
+   ``touchdown_min_phase``) or at ``max_phase``; at every step start pick the gait for the
+   estimated incline and reset the first two Bézier coefficients of every output to the
+   measured output and rate (no jump in the targets at impacts or gait switches);
+3. targets ``b(s)`` plus the foot-placement corrections of swing_foot_y (the lateral lookup
+   table) and swing_foot_x (ALIP one-step-ahead on the sagittal momentum, so the robot can
+   follow a commanded speed other than the gait's), blended in with a smoothstep in s;
+4. stance toe torque: the gait's toe torque plus the ALIP MPC's correction of the ankle moment
+   (|u| ≤ 23 N·m);
+5. the other nine torques from the constrained output dynamics ``ÿ = A u + b``
+   (:mod:`gaitlib.control.output_dynamics`) with ``ÿ = b̈/T² − kp e − kd ė``.
+
+Faults never raise out of the tick: an unusable state or a failed computation gives a joint
+damping stop, a failed MPC its nominal torque, a missing gait the nearest one; each is counted
+in :attr:`WalkingController.status`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from gaitlib.control.config import Tracking, WalkingConfig
+from gaitlib.control.double_support import DoubleSupportDynamics
+from gaitlib.control.gaits import (
+    ControlDomain,
+    ControlGait,
+    LibraryRefusedError,
+    bernstein_to_power,
+)
+from gaitlib.control.interface import RobotState
+from gaitlib.control.launch import LaunchPlan, launch_torques, plan_launch
+from gaitlib.control.output_dynamics import OUTPUT_NAMES, OutputDynamics, OutputState
+from gaitlib.control.placement import FootholdPlanner, smoothstep
+from gaitlib.control.state_map import StateMap
+from gaitlib.control.status import ControllerStatus
+from gaitlib.model.cassie import CassieModel, load_cassie, standing_configuration
+
+__all__ = ["ControllerStatus", "WalkingController"]
+
+_X, _Y, _Z = 5, 6, 7  # swing foot output rows
+
+
+@dataclass(frozen=True)
+class _Plane:
+    theta_rad: float
+    L: float
+    r_m: float
+
+
+@dataclass(frozen=True)
+class _Reduced:
+    sagittal: _Plane
+    lateral: _Plane
+
+
+class WalkingController:
+    """Walks Cassie on the gaits of a library (implements the controller interface).
+
+    Args:
+        library: A :class:`~gaitlib.library.GaitLibrary` or the path of a library file.
+        robot: The design model (default: gaitlib's Cassie).
+        config: Settings.
+
+    Raises:
+        LibraryRefusedError: the library lacks what the controller needs (no usable gait,
+            missing ALIP extras, wrong outputs).
+    """
+
+    def __init__(
+        self,
+        library: object,
+        robot: CassieModel | None = None,
+        config: WalkingConfig | None = None,
+    ) -> None:
+        from gaitlib.library import GaitLibrary, LibraryFileError
+
+        self.config = config or WalkingConfig()
+        self.robot = robot or load_cassie()
+        path = None
+        if isinstance(library, str | Path):
+            path = Path(library)
+            try:
+                library = GaitLibrary.open(path)
+            except LibraryFileError as err:
+                raise LibraryRefusedError(path, None, [str(err)]) from err
+        self.library = library
+        self._check_model(library, path)
+        self.gaits: dict[str, ControlGait] = {}
+        for gait_id, gait in library.gaits.items():
+            self.gaits[gait_id] = ControlGait.from_gait(
+                gait, gait_id, self.robot, self.config.mpc, path
+            )
+        if not self.gaits:
+            raise LibraryRefusedError(path, None, ["it holds no gaits"])
+        self._interpolated = self._prebuild_interpolated(library, path)
+        self._speed_ladders = self._prebuild_speed_ladders(library, path)
+        self.dynamics = OutputDynamics(self.robot)
+        self.double_support = DoubleSupportDynamics(self.robot)
+        self._launch: LaunchPlan | None = None
+        self.state_map = StateMap(self.robot)
+        self._momentum_data = self.robot.pinocchio.createData()
+        self._mass = self.robot.total_mass
+        names = self.robot.actuator_names
+        self._toe_index = {side: names.index(f"{side}-foot") for side in ("left", "right")}
+        self.gear_ratios = np.array(
+            [
+                next(a.gear_ratio for a in self.robot.description.actuators if a.joint == n)
+                for n in names
+            ]
+        )
+        self._limit = self.robot.torque_limits() * self.config.torque_scale_limit
+        self._shin_q = {side: self.robot.index(f"{side}-shin") + 1 for side in ("left", "right")}
+        self._leg_q = {
+            side: tuple(self.robot.index(f"{side}-{j}") + 1 for j in ("knee", "shin", "tarsus"))
+            for side in ("left", "right")
+        }
+        standing = standing_configuration(self.robot)
+        self._closure_sum = {
+            side: float(sum(standing[i - 1] for i in self._leg_q[side]))
+            for side in ("left", "right")
+        }
+        self._toe_axis_y = self._toe_axis_components()
+        self._hip_yaw_up = {
+            side: float(np.sign(a[2])) for side, a in self._joint_axes_world("hip-yaw").items()
+        }
+        self._heading_rad = 0.0
+        self._launch_kp = np.tile(self.config.launch_kp_Nm_per_rad, 2)
+        self._launch_kd = np.tile(self.config.launch_kd_Nms_per_rad, 2)
+        self._joint_kp = np.tile(self.config.joint_kp_Nm_per_rad, 2)
+        self._joint_kd = np.tile(self.config.joint_kd_Nms_per_rad, 2)
+        self._kp = np.array(self.config.kp_per_s2)
+        self._kd = np.array(self.config.kd_per_s)
+        self._command_mps: float | None = None
+        self._footholds = FootholdPlanner(self.config)
+        self.status = ControllerStatus()
+        self.start_gait = self._nearest_gait(0.0)
+        self._reset_step(self.start_gait, "right", 0.0, None)
+
+    # --- setup ------------------------------------------------------------------------------
+    def _check_model(self, library, path) -> None:
+        model = library.model
+        problems = []
+        if tuple(model.output_names) != OUTPUT_NAMES:
+            problems.append(f"outputs {tuple(model.output_names)} are not {OUTPUT_NAMES}")
+        if tuple(model.joint_names) != self.robot.joint_names:
+            problems.append("its joint names differ from the design model's")
+        if tuple(model.actuator_names) != self.robot.actuator_names:
+            problems.append("its actuator names differ from the design model's")
+        if problems:
+            raise LibraryRefusedError(path, None, problems)
+
+    def _prebuild_interpolated(self, library, path) -> dict[float, ControlGait]:
+        if not self.config.interpolate:
+            return {}
+        inclines = [g.incline_deg for g in self.gaits.values()]
+        step = self.config.interpolation_step_deg
+        grid = np.arange(math.floor(min(inclines)), max(inclines) + 1e-9, step)
+        speed = self._nearest_gait(0.0).speed_mps
+        built = {}
+        for incline in grid:
+            gait = library.gait_at(float(incline), speed, clamp=True)
+            gait_id = f"interpolated_{incline:+.1f}deg"
+            built[float(incline)] = ControlGait.from_gait(
+                gait, gait_id, self.robot, self.config.mpc, path
+            )
+        return built
+
+    def _joint_axes_world(self, joint: str) -> dict[str, np.ndarray]:
+        """World axis of ``{side}-{joint}`` at the neutral pose, per side (from the Jacobian)."""
+        model = self.robot.pinocchio
+        data = model.createData()
+        q = pin.neutral(model)
+        pin.computeJointJacobians(model, data, q)
+        out = {}
+        for side in ("left", "right"):
+            jid = model.getJointId(f"{side}-{joint}")
+            J = pin.getJointJacobian(model, data, jid, pin.ReferenceFrame.WORLD)
+            out[side] = np.array(J[3:6, model.idx_vs[jid]])
+        return out
+
+    def _prebuild_speed_ladders(self, library, path) -> dict[float, list[ControlGait]]:
+        """Per stored incline with gaits at several speeds: interpolated gaits every
+        ``speed_ladder_step_mps`` between the slowest and the fastest (``gait_at``)."""
+        if self.config.speed_ladder_step_mps <= 0:
+            return {}
+        ladders = {}
+        for incline in sorted({g.incline_deg for g in self.gaits.values()}):
+            speeds = sorted({g.speed_mps for g in self.gaits.values() if g.incline_deg == incline})
+            if len(speeds) < 2:
+                continue
+            grid = np.arange(speeds[0], speeds[-1] + 1e-9, self.config.speed_ladder_step_mps)
+            rungs = []
+            for speed in grid:
+                gait = library.gait_at(incline, float(speed), clamp=True)
+                gait_id = f"interpolated_{incline:+.1f}deg_{speed:.2f}mps"
+                rungs.append(
+                    ControlGait.from_gait(gait, gait_id, self.robot, self.config.mpc, path)
+                )
+            ladders[incline] = rungs
+        return ladders
+
+    def _toe_axis_components(self) -> dict[str, float]:
+        """World-y component of each toe joint axis at the neutral pose (sign of u → τ)."""
+        return {side: float(a[1]) for side, a in self._joint_axes_world("foot").items()}
+
+    def _nearest_gait(self, incline_deg: float, speed_mps: float | None = None) -> ControlGait:
+        """The gait nearest in incline; among those (within 0.5°), nearest in speed."""
+        speed = self.config.start_speed_mps if speed_mps is None else speed_mps
+        best = min(abs(g.incline_deg - incline_deg) for g in self.gaits.values())
+        near = [g for g in self.gaits.values() if abs(g.incline_deg - incline_deg) <= best + 0.5]
+        return min(near, key=lambda g: abs(g.speed_mps - speed))
+
+    # --- interface --------------------------------------------------------------------------
+    def set_command(self, forward_speed_mps: float) -> None:
+        """Walk at ``forward_speed_mps`` [m/s] relative to the ground under the robot."""
+        value = float(forward_speed_mps)
+        self._command_mps = value if math.isfinite(value) else None
+
+    def reset(self, state: RobotState) -> None:
+        """Start a right-stance step at ``state.time_s`` from the measured outputs."""
+        self.status = ControllerStatus(time_s=float(state.time_s))
+        mapped = self.state_map.design_state(state)
+        out = None
+        if mapped is not None:
+            try:
+                out = self._outputs(*mapped, "right")
+            except Exception:  # reset keeps going with the nominal start
+                out = None
+        self._reset_step(self.start_gait, "right", float(state.time_s), out)
+        self._incline = 0.0
+        self._launch = None
+        if mapped is not None:
+            x, y, z, w = mapped[0][3:7]
+            self._heading_rad = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        if mapped is not None and self.config.launch_duration_s > 0:
+            try:
+                pitch = float(self.start_gait.domains["right"].alpha[1, 0])
+                self._launch = plan_launch(
+                    self.robot,
+                    self.double_support,
+                    self.config,
+                    pitch,
+                    *mapped,
+                    float(state.time_s),
+                )
+            except Exception:  # no launch without a usable first state
+                self._launch = None
+
+    def step(self, state: RobotState, t: float) -> dict[str, float]:
+        """Motor-side torques [N·m] by actuator name; never raises."""
+        st = self.status
+        st.time_s = float(t)
+        try:
+            mapped = self.state_map.design_state(state)
+            if mapped is None or not math.isfinite(t):
+                st.count("invalid_state", "state missing or not finite")
+                return self._damping(state)
+            joint = self._tick(*mapped, float(t))
+            if not np.all(np.isfinite(joint)):
+                st.count("tick_error", "non-finite torque")
+                return self._damping(state)
+        except Exception as err:  # the tick must never raise
+            st.count("tick_error", f"{type(err).__name__}: {err}")
+            return self._damping(state)
+        motor = joint / self.gear_ratios
+        return dict(zip(self.robot.actuator_names, motor.tolist(), strict=True))
+
+    # --- the tick ---------------------------------------------------------------------------
+    def _rigid(self, q: np.ndarray, v: np.ndarray, sides) -> None:
+        """Replace the spring deflections of ``sides`` by the rigid closure (in place).
+
+        Feeding the measured knee-spring and tarsus angles of a swinging leg back through the
+        outputs is non-collocated feedback across the springs and excites a ~25 Hz tarsus
+        oscillation (measured); the design model's rigid leg is used instead: shin = 0 and
+        knee + tarsus = its standing value (the closure holds that within 1e-4 rad on the gait).
+        """
+        for side in sides:
+            knee, shin, tarsus = self._leg_q[side]
+            q[shin] = 0.0
+            q[tarsus] = self._closure_sum[side] - q[knee]
+            v[shin - 1] = 0.0
+            v[tarsus - 1] = -v[knee - 1]
+
+    def _tick(self, q: np.ndarray, v: np.ndarray, t: float) -> np.ndarray:
+        st, cfg = self.status, self.config
+        swing = "left" if self._stance == "right" else "right"
+        self._rigid(q, v, ("left", "right") if cfg.rigid_stance_springs else (swing,))
+        if self._launch is not None:
+            plan = self._launch
+            if t < plan.t_end_s:
+                s = plan.phase(t)
+                st.phase, st.mpc_status = s, "launch"
+                tau = launch_torques(
+                    plan,
+                    self.double_support,
+                    cfg,
+                    self.robot.actuator_indices,
+                    (self._launch_kp, self._launch_kd),
+                    q,
+                    v,
+                    s,
+                )
+                return np.clip(tau, -self._limit, self._limit)
+            self._launch = None
+            first = self._outputs(q, v, "right")
+            gait = self._select_gait()
+            self._reset_step(gait, "right", t, first, first=self.config.shift_first_step)
+        out = self._outputs(q, v, self._stance)
+        T = self._gait.step_duration_s
+        s = (t - self._t0) / T
+        if s >= cfg.touchdown_min_phase and self._touched_down(q, out, s):
+            self._begin_next_step(q, v, t, forced=s >= cfg.max_phase)
+            out = self._outputs(q, v, self._stance)
+            s = 0.0
+        st.phase, st.stance, st.gait_id = s, self._stance, self._gait.gait_id
+        domain = self._domain
+        self._update_incline(out, v, s)
+
+        sc = min(max(s, 0.0), 1.0)
+        powers = self._powers
+        n = powers.shape[1]
+        basis = [sc**k for k in range(n)]
+        yd = powers @ basis
+        dyd = powers[:, 1:] @ [k * basis[k - 1] for k in range(1, n)] / T
+        ddyd = powers[:, 2:] @ [k * (k - 1) * basis[k - 2] for k in range(2, n)] / T**2
+        if s >= 1.0:
+            dyd, ddyd = dyd * 0.0, ddyd * 0.0
+        nominal = domain.nominal(sc)
+        dv = 0.0 if self._command_mps is None else self._command_mps - self._gait.speed_mps
+        self._heading_correction(q, sc, yd, nominal.pelvis_yaw_rad)
+        reduced = self._reduced_state(
+            q, v, out.stance_point_world_m, out.stance_point_velocity_world_mps
+        )
+        st.alip_state = (
+            reduced.sagittal.theta_rad,
+            reduced.sagittal.L,
+            reduced.lateral.theta_rad,
+            reduced.lateral.L,
+        )
+        st.alip_nominal = (
+            nominal.theta_sagittal_rad,
+            nominal.L_sagittal,
+            nominal.theta_lateral_rad,
+            nominal.L_lateral,
+        )
+        y_end = float(self._alpha[_Y, -1])
+        self._footholds.apply(domain, reduced, sc, T, y_end, dv, (yd, dyd, ddyd), st, nominal)
+
+        e = out.y - yd
+        de = out.dy - dyd
+        st.output_error = e
+        ydd = ddyd - self._kp * e - self._kd * de
+
+        tau_nominal = nominal.tau
+        toe = self._toe_index[self._stance]
+        tau_toe = float(tau_nominal[toe])
+        if cfg.use_mpc:
+            self._mpc_countdown -= 1
+            if self._mpc_countdown <= 0:  # the paper's MPC also ran slower than the loop
+                self._mpc_countdown = cfg.mpc_period_ticks
+                theta, L = reduced.sagittal.theta_rad, reduced.sagittal.L
+                # The MPC drives L to the gait's end value; for a commanded speed other than the
+                # gait's, aim m H δv higher (passed as a state offset, ≈ cosh(ℓ t_left) of it).
+                # Only for the part of the command beyond the library's speeds at this incline
+                # (inside them the speed ladder follows the command).
+                H = domain.mean_height_m
+                ell_t = math.sqrt(9.80665 / H) * T * max(0.0, 1.0 - sc)
+                L -= self._mass * H * self._speed_beyond_library() / math.cosh(ell_t)
+                result = domain.mpc.solve((theta, L), sc)
+                st.mpc_status = result.status.value
+                if result.fallback:
+                    st.count("mpc", result.status.value)
+                self._mpc_correction = result.u_nm - nominal.u_sagittal_nm
+                st.ankle_moment_nm = result.u_nm
+            # Ground moment about +y = −τ (axis · y) + (terms the forces set): δτ = −δu / a_y.
+            correction = -self._mpc_correction / self._toe_axis_y[self._stance]
+            # Fade the correction in after touchdown: the foot is barely loaded at impact and a
+            # full ankle torque then rolls it onto its toe or heel (measured: the sole bounces).
+            ramp = cfg.stance_toe_ramp_s
+            tau_toe += correction * (min(1.0, (t - self._t0) / ramp) if ramp > 0 else 1.0)
+            bound = cfg.mpc.torque_bound_nm
+            tau_toe = min(max(tau_toe, -bound), bound)
+        if cfg.tracking is Tracking.JOINT_PD:
+            dq, dv = OutputDynamics.joint_corrections(out, e, de)
+            tau = cfg.feedforward_scale * tau_nominal + self._joint_kp * dq + self._joint_kd * dv
+            tau[toe] = tau_toe
+        else:
+            tau = OutputDynamics.solve_inputs(
+                out, ydd, toe, tau_toe, tau_nominal, cfg.output_damping
+            )
+        return np.clip(tau, -self._limit, self._limit)
+
+    def _speed_beyond_library(self) -> float:
+        """Commanded speed minus the nearest speed the library has at the current incline."""
+        if self._command_mps is None:
+            return 0.0
+        speeds = [
+            g.speed_mps for g in self.gaits.values() if g.incline_deg == self._gait.incline_deg
+        ]
+        if not speeds:
+            speeds = [self._gait.speed_mps]
+        return self._command_mps - min(max(self._command_mps, min(speeds)), max(speeds))
+
+    def _heading_correction(self, q: np.ndarray, s: float, yd: np.ndarray, sway: float) -> None:
+        """Turn the pelvis back to the start heading (plus the gait's own yaw sway ``sway``)
+        with the stance hip yaw, and land the swing foot along it (the nine outputs leave the
+        heading free: without this the walking direction drifted until the robot walked
+        0.5 m/s sideways after 25 steps, measured)."""
+        gain = self.config.heading_gain
+        if gain <= 0.0:
+            return
+        x, y, z, w = q[3:7]
+        yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        error = (yaw - self._heading_rad - sway + math.pi) % (2 * math.pi) - math.pi
+        error = min(max(error, -0.3), 0.3)
+        swing = "left" if self._stance == "right" else "right"
+        # stance foot fixed: pelvis yaw = foot yaw − axis_z · q_stance_yaw
+        yd[2] += gain * self._hip_yaw_up[self._stance] * error
+        # swing foot yaw = pelvis yaw + axis_z · q_swing_yaw → aim it at the start heading
+        yd[3] -= gain * self._hip_yaw_up[swing] * error * smoothstep(s)[0]
+        self.status.heading_error_rad = error
+
+    def _outputs(self, q: np.ndarray, v: np.ndarray, stance: str) -> OutputState:
+        needs_dynamics = self.config.tracking is Tracking.OUTPUT_LINEARIZATION
+        return self.dynamics.evaluate(q, v, stance, dynamics=needs_dynamics)
+
+    def _reduced_state(
+        self, q: np.ndarray, v: np.ndarray, contact: np.ndarray, contact_velocity: np.ndarray
+    ) -> _Reduced:
+        """ALIP coordinates about the stance contact (the conventions of gaitlib.alip).
+
+        The same quantities as :func:`gaitlib.alip.reduced_state` with gravity along −z and
+        forward along world x (the axis the library's ``alip/*`` extras were computed with;
+        the pelvis heading would differ by the gait's yaw sway and shift θ_lat by ~0.03 rad),
+        computed without its input checks to save ~100 µs a tick. The CoM velocity is taken
+        relative to the stance contact point's (the belt's on a treadmill or walkway: measured
+        in the world frame, L was off by m·z·v_belt ≈ 15 kg·m²/s at 0.5 m/s, the whole nominal).
+        """
+        data = self._momentum_data
+        momentum = pin.computeCentroidalMomentum(self.robot.pinocchio, data, q, v)
+        m = self._mass
+        c = data.com[0]
+        vc = momentum.linear / m - contact_velocity
+        rho = c - contact
+        k = momentum.angular
+        # L about the contact = k_G + rho × m v_c
+        Lx = k[0] + m * (rho[1] * vc[2] - rho[2] * vc[1])
+        Ly = k[1] + m * (rho[2] * vc[0] - rho[0] * vc[2])
+        fx, fy = 1.0, 0.0
+        rho_f, rho_l = rho[0] * fx + rho[1] * fy, -rho[0] * fy + rho[1] * fx
+        L_f, L_l = Lx * fx + Ly * fy, -Lx * fy + Ly * fx
+        return _Reduced(
+            _Plane(math.atan2(rho_f, rho[2]), L_l, math.hypot(rho_f, rho[2])),
+            _Plane(math.atan2(rho_l, rho[2]), -L_f, math.hypot(rho_l, rho[2])),
+        )
+
+    def _touched_down(self, q: np.ndarray, out: OutputState, s: float) -> bool:
+        """Swing sole at the ground (its lower point within ``touchdown_height_m`` of the
+        stance sole's lower point, plus the incline's rise over the step) and descending or
+        its knee spring loaded. The lower sole points, not the contact frames, because the
+        stance foot often rolls onto its toe late in the step, lifting its contact frame."""
+        cfg = self.config
+        if s >= cfg.max_phase:
+            return True
+        swing = "left" if self._stance == "right" else "right"
+        rise = out.y[_X] * math.tan(math.radians(self.status.incline_estimate_deg))
+        height = out.swing_sole_low_m - out.stance_sole_low_m - rise
+        if height >= cfg.touchdown_height_m:
+            return False
+        return out.dy[_Z] < 0.0 or abs(q[self._shin_q[swing]]) > cfg.touchdown_spring_rad
+
+    def _update_incline(self, out: OutputState, v: np.ndarray, s: float) -> None:
+        """Low-pass the stance sole's pitch while the foot is flat (mid-stance, not rotating)."""
+        if not 0.2 <= s <= 0.8:
+            return
+        x_axis = out.stance_rotation[:, 0]
+        if abs(out.stance_pitch_rate_radps) > 0.3:
+            return
+        measured = math.degrees(math.atan2(x_axis[2], math.hypot(x_axis[0], x_axis[1])))
+        dt = 0.0005
+        a = dt / (dt + self.config.incline_filter_s)
+        self._incline += a * (measured - self._incline)
+        self.status.incline_estimate_deg = self._incline
+
+    def _select_gait(self) -> ControlGait:
+        incline = self._incline
+        if self._interpolated:
+            key = min(self._interpolated, key=lambda k: abs(k - incline))
+            return self._interpolated[key]
+        band = self.config.gait_bands[0]
+        for candidate in self.config.gait_bands:
+            if incline >= candidate.from_incline_deg:
+                band = candidate
+        speed = self._command_mps if self.config.select_by_speed else None
+        gait = self._nearest_gait(band.gait_incline_deg, speed)
+        ladder = self._speed_ladders.get(gait.incline_deg)
+        if ladder is not None and speed is not None:
+            # One rung per step at most: speed changes become gradual gait changes.
+            target = min(range(len(ladder)), key=lambda i: abs(ladder[i].speed_mps - speed))
+            current = next((i for i, g in enumerate(ladder) if g is self._gait), None)
+            if current is not None:
+                target = current + max(-1, min(1, target - current))
+            gait = ladder[target]
+        if abs(gait.incline_deg - band.gait_incline_deg) > 0.5:
+            self.status.count(
+                "gait_missing",
+                f"no gait at {band.gait_incline_deg}°; using {gait.gait_id}",
+            )
+        return gait
+
+    def _begin_next_step(self, q, v, t, forced: bool) -> None:
+        st = self.status
+        if forced:
+            st.count("forced_step", "no touchdown detected by the end of the step")
+        st.steps += 1
+        stance = "left" if self._stance == "right" else "right"
+        out = self._outputs(q, v, stance)
+        self._reset_step(self._select_gait(), stance, t, out)
+
+    def _reset_step(
+        self, gait: ControlGait, stance: str, t0: float, out, first: bool = False
+    ) -> None:
+        """Start a step: the gait's curves with α₀, α₁ moved to the measured output and rate.
+
+        The first step after the launch starts far from the gait (feet side by side); it keeps
+        the nominal shape shifted onto the measured outputs (all coefficients move by
+        ``y − α₀``), except swing_foot_z and swing_foot_pitch, which must end on the ground.
+        """
+        self._gait, self._stance, self._t0 = gait, stance, t0
+        self._domain: ControlDomain = gait.domains[stance]
+        alpha = self._domain.alpha.copy()
+        if out is not None and first:
+            shift = out.y - alpha[:, 0]
+            shift[[_Z, 8]] = 0.0
+            alpha += shift[:, None]
+        if out is not None:
+            M = alpha.shape[1] - 1
+            alpha[:, 0] = out.y
+            alpha[:, 1] = out.y + out.dy * gait.step_duration_s / M
+        self._alpha = alpha
+        self._footholds.reset()
+        self._mpc_countdown = 0
+        self._mpc_correction = 0.0
+        self._powers = alpha @ bernstein_to_power(alpha.shape[1] - 1)
+        self._domain.mpc.reset_warm_start()
+
+    def _damping(self, state: RobotState) -> dict[str, float]:
+        """Damping stop: motor torque −d q̇ / gear per motor (0 for an unreadable rate)."""
+        out = {}
+        rates = getattr(state, "joint_velocity_radps", {}) or {}
+        for name, gear in zip(self.robot.actuator_names, self.gear_ratios, strict=True):
+            try:
+                rate = float(rates.get(name, 0.0))
+            except (TypeError, ValueError):
+                rate = 0.0
+            if not math.isfinite(rate):
+                rate = 0.0
+            out[name] = -self.config.damping_Nms_per_rad * rate / gear
+        return out
+
+
+def joint_torques(controller: WalkingController, motor: Mapping[str, float]) -> np.ndarray:
+    """Joint-side torques (10,) [N·m] in design actuator order from motor-side torques."""
+    names = controller.robot.actuator_names
+    return np.array([motor[n] for n in names]) * controller._gear

@@ -1,0 +1,96 @@
+"""The walking controller on the full MuJoCo Cassie (flat ground).
+
+Needs an optimized gait library (``library/*.h5``; skipped without one). The controller does not
+yet walk indefinitely on the shipped gaits (docs/controller.md, "Status"), so these tests check
+what it does reliably: the double-support weight shift and the first steps, and its reporting.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+LIBRARIES = sorted((ROOT / "library").glob("*.h5"))
+
+SCENARIO = """
+schema_version = 1
+name = "test-walk-flat"
+duration_s = 1.5
+[robot]
+speed_profile = [[0, 0.5]]
+[[surfaces]]
+name = "ground"
+kind = "ground"
+start_x_m = -5.0
+length_m = 20.0
+"""
+
+
+@pytest.mark.skipif(not LIBRARIES, reason="no optimized gait library in library/")
+def test_weight_shift_and_first_step_complete_without_falling(tmp_path):
+    """From standing, the launch and the first step end in a detected touchdown, upright."""
+    from gaitlib.control.walking import WalkingController
+    from gaitlib.sim.runner import run_scenario
+    from gaitlib.sim.scenario import load_scenario
+
+    controller = WalkingController(LIBRARIES[0])
+    launch_s = controller.config.launch_duration_s
+    path = tmp_path / "flat.toml"
+    path.write_text(SCENARIO, encoding="utf-8")
+    scenario = load_scenario(path)
+    T = next(iter(controller.gaits.values())).step_duration_s
+    scenario = dataclasses.replace(scenario, duration_s=launch_s + 1.2 * T)
+    errors = []
+    step = controller.step
+
+    def logged(state, t):
+        torques = step(state, t)
+        if controller.status.mpc_status != "launch" and controller.status.steps == 0:
+            errors.append(np.abs(controller.status.output_error).max())
+        return torques
+
+    controller.step = logged
+    metrics = run_scenario(scenario, controller, tmp_path / "out", plots=False)
+    assert not metrics["fell"], metrics["fall_reason"]
+    assert controller.status.steps >= 1  # the first touchdown was detected
+    assert controller.status.fallbacks.get("forced_step", 0) == 0
+    assert controller.status.fallbacks.get("tick_error", 0) == 0
+    assert max(errors) < 0.25  # outputs tracked through the first step [rad, m]
+    assert metrics["max_stance_ankle_torque_Nm"] <= 45.0 + 1e-9
+
+
+@pytest.mark.skipif(not LIBRARIES, reason="no optimized gait library in library/")
+def test_walks_flat_ground_at_the_gait_speed_without_falling(tmp_path):
+    """4 s on flat ground at the gait's speed: no fall, ≥ 6 touchdowns, the commanded distance
+    within 25 %, heading within 0.3 rad of the gait's sway, stance ankle torque within ±23 N·m."""
+    from gaitlib.control.walking import WalkingController
+    from gaitlib.sim.runner import run_scenario
+    from gaitlib.sim.scenario import load_scenario
+
+    controller = WalkingController(LIBRARIES[0])
+    speed = controller.start_gait.speed_mps
+    path = tmp_path / "flat.toml"
+    path.write_text(SCENARIO.replace("[[0, 0.5]]", f"[[0, {speed}]]"), encoding="utf-8")
+    scenario = dataclasses.replace(load_scenario(path), duration_s=4.0)
+    headings = []
+    step = controller.step
+
+    def logged(state, t):
+        torques = step(state, t)
+        headings.append(abs(controller.status.heading_error_rad))
+        return torques
+
+    controller.step = logged
+    metrics = run_scenario(scenario, controller, tmp_path / "out", plots=False)
+    assert not metrics["fell"], metrics["fall_reason"]
+    assert controller.status.steps >= 6
+    walking_s = 4.0 - controller.config.launch_duration_s
+    distance = metrics["distance_rel_surface_m"]["ground"]
+    assert abs(distance - speed * walking_s) < 0.25 * speed * walking_s + 0.05
+    assert max(headings) < 0.3  # the gait itself sways ±0.2 rad; no drift
+    assert metrics["max_stance_ankle_torque_Nm"] <= 23.0 + 1e-6
+    assert controller.status.fallbacks.get("tick_error", 0) == 0
