@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -121,7 +122,9 @@ def _cmd_generate(args: argparse.Namespace) -> int:
             print(f"warm start from {nearest.gait_id} in {warm_path}")
     gait_id = args.gait_id or default_gait_id(spec.incline_deg, spec.speed_mps)
     out = Path(args.out) if args.out else Path("library") / f"{gait_id}.h5"
+    started = time.perf_counter()
     solution = optimize_gait(spec, warm_start=warm, robot=robot)
+    total_s = time.perf_counter() - started
     report = solution.verify()
     if not args.quiet or not report.passed:
         print(report.table())
@@ -130,8 +133,8 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     export_gait(out, solution, report, gait_id=gait_id, provenance={"command": "gaitlib generate"})
     s = solution.stats
     print(
-        f"gait {gait_id}: {s.status}, {s.iterations} iterations, {s.wall_time_s:.1f} s "
-        f"({s.setup_time_s:.1f} s setup); worst verified dynamics residual "
+        f"gait {gait_id}: {s.status} in {total_s:.1f} s; final solve {s.iterations} iterations, "
+        f"{s.wall_time_s:.1f} s ({s.setup_time_s:.1f} s set-up); worst verified dynamics residual "
         f"{report['dynamics_node'].value:.2e} N·m "
         f"(midpoints {report['dynamics_midpoint'].value:.2f}); "
         f"peak stance-ankle torque {solution.peak_stance_ankle_torque_Nm:.2f} N·m, "
@@ -229,6 +232,16 @@ def _cmd_edit(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_experiments(args: argparse.Namespace) -> int:
+    from gaitlib.sim.experiments import run_experiments
+
+    rows = run_experiments(
+        args.out, args.library, names=tuple(args.only) if args.only else None, seed=args.seed
+    )
+    print(f"{sum(r.passed for r in rows)} of {len(rows)} pass; summary in {args.out}/summary.md")
+    return EXIT_OK if all(r.passed for r in rows) else EXIT_FAILURE
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="gaitlib", description="Gait libraries for underactuated bipeds (Cassie)."
@@ -308,6 +321,13 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--render", action="store_true", help="also write video.mp4 if possible")
     sim.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot falls")
     sim.set_defaults(func=_cmd_simulate)
+
+    exp = sub.add_parser("experiments", help="the paper's scenarios with the walking controller")
+    exp.add_argument("--library", default="library/paper.h5", help="gait library")
+    exp.add_argument("--out", default="docs/results", help="output folder (default docs/results)")
+    exp.add_argument("--only", nargs="+", help="scenario names to run (default: all)")
+    exp.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    exp.set_defaults(func=_cmd_experiments)
 
     model = sub.add_parser("model", help="inspect or regenerate the robot model")
     model_sub = model.add_subparsers(dest="model_command", required=True, parser_class=_Parser)

@@ -1,0 +1,143 @@
+"""The paper's experiments table: every shipped scenario with the walking controller.
+
+:func:`run_experiments` runs each scenario of ``recipes/scenarios/`` (or a chosen subset), writes
+one folder of metrics and plots per scenario and a ``summary.md`` / ``summary.json`` with a row
+per experiment. A row passes when the robot does not fall for the whole scenario and the stance
+ankle torque stays within ±23 N·m, the paper's bound.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from gaitlib.sim.runner import ANKLE_TORQUE_BAND_NM, simulate
+
+# (group, scenario file stem) in the order of the paper's experiments.
+PAPER_EXPERIMENTS: tuple[tuple[str, str], ...] = (
+    ("1 flat treadmill", "treadmill_flat_0.5mps"),
+    ("1 flat treadmill", "treadmill_flat_1.0mps"),
+    ("1 flat treadmill", "treadmill_flat_1.5mps"),
+    ("1 flat treadmill", "treadmill_flat_2.0mps"),
+    ("1 flat treadmill", "treadmill_flat_2.2mps"),
+    ("2 inclined treadmill", "treadmill_incline_4deg_2.0mps"),
+    ("2 inclined treadmill", "treadmill_incline_8deg_2.0mps"),
+    ("2 inclined treadmill", "treadmill_incline_15deg_1.5mps"),
+    ("2 inclined treadmill", "treadmill_incline_20deg_1.5mps"),
+    ("3 continuous incline", "treadmill_incline_0_20_0deg_0.9mps"),
+    ("4 ground to treadmill", "ground_to_treadmill_4deg_2.0mps"),
+    ("4 ground to treadmill", "ground_to_treadmill_8deg_2.0mps"),
+    ("4 ground to treadmill", "ground_to_treadmill_15deg_1.5mps"),
+    ("4 ground to treadmill", "ground_to_treadmill_20deg_1.5mps"),
+    ("5 moving walkway", "walkway_0.5mps"),
+    ("5 moving walkway", "walkway_0.8mps"),
+    ("5 moving walkway", "walkway_1.2mps"),
+)
+
+
+def default_scenario_dir() -> Path:
+    """``recipes/scenarios`` of the source checkout."""
+    return Path(__file__).resolve().parents[2] / "recipes" / "scenarios"
+
+
+@dataclass(frozen=True)
+class ExperimentRow:
+    group: str
+    scenario: str
+    passed: bool
+    fell: bool
+    fall_time_s: float | None
+    simulated_s: float
+    duration_s: float
+    steps: int
+    max_stance_ankle_torque_Nm: float
+    mean_speed_error_mps: float | None
+    real_time_factor: float | None
+
+
+def run_experiments(
+    out_dir: Path | str,
+    library: Path | str | None,
+    *,
+    names: tuple[str, ...] | None = None,
+    scenario_dir: Path | str | None = None,
+    controller: str = "walking",
+    seed: int = 0,
+    log=print,
+) -> list[ExperimentRow]:
+    """Run the experiments and write ``summary.md`` and ``summary.json`` into ``out_dir``.
+
+    Args:
+        out_dir: Output folder; one sub-folder per scenario.
+        library: Gait library for the controller (``None`` for one that needs none).
+        names: Scenario stems to run (default: all of :data:`PAPER_EXPERIMENTS`).
+        scenario_dir: Where the scenario files are (default ``recipes/scenarios``).
+        controller: Controller name.
+        seed: Noise seed, the same for every scenario (reproducible).
+        log: Progress printer.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    folder = Path(scenario_dir) if scenario_dir is not None else default_scenario_dir()
+    chosen = [(g, n) for g, n in PAPER_EXPERIMENTS if names is None or n in names]
+    rows = []
+    for i, (group, name) in enumerate(chosen, 1):
+        metrics = simulate(
+            folder / f"{name}.toml",
+            library=library,
+            controller=controller,
+            out_dir=out_dir / name,
+            seed=seed,
+        )
+        ankle = float(metrics["max_stance_ankle_torque_Nm"])
+        row = ExperimentRow(
+            group=group,
+            scenario=name,
+            passed=not metrics["fell"] and ankle <= ANKLE_TORQUE_BAND_NM + 1e-6,
+            fell=bool(metrics["fell"]),
+            fall_time_s=metrics["fall_time_s"],
+            simulated_s=float(metrics["simulated_s"]),
+            duration_s=float(metrics["duration_s"]),
+            steps=int(metrics["steps_taken"]),
+            max_stance_ankle_torque_Nm=ankle,
+            mean_speed_error_mps=metrics["mean_speed_error_mps"],
+            real_time_factor=metrics["real_time_factor"],
+        )
+        rows.append(row)
+        log(f"[{i}/{len(chosen)}] {name}: {'pass' if row.passed else 'FAIL'}")
+    _write_summary(out_dir, rows, library, seed)
+    return rows
+
+
+def _write_summary(out_dir: Path, rows: list[ExperimentRow], library, seed: int) -> None:
+    lines = [
+        "# Experiments: the walking controller on the paper's scenarios",
+        "",
+        f"Library `{library}`, seed {seed}. Pass: no fall for the whole scenario and stance "
+        f"ankle torque within ±{ANKLE_TORQUE_BAND_NM:g} N·m. Regenerate with "
+        "`gaitlib experiments`.",
+        "",
+        "| group | scenario | result | fell at [s] | simulated / duration [s] | steps "
+        "| max stance ankle [N·m] | mean speed error [m/s] | ankle torques |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        fell = f"{r.fall_time_s:.1f}" if r.fall_time_s is not None else "—"
+        err = f"{r.mean_speed_error_mps:.3f}" if r.mean_speed_error_mps is not None else "—"
+        lines.append(
+            f"| {r.group} | {r.scenario} | {'pass' if r.passed else 'FAIL'} | {fell} "
+            f"| {r.simulated_s:.1f} / {r.duration_s:.0f} | {r.steps} "
+            f"| {r.max_stance_ankle_torque_Nm:.1f} | {err} "
+            f"| [plot]({r.scenario}/ankle_torque.png) |"
+        )
+    passed = sum(r.passed for r in rows)
+    lines += ["", f"{passed} of {len(rows)} experiments pass.", ""]
+    for name, text in (
+        ("summary.md", "\n".join(lines)),
+        ("summary.json", json.dumps([asdict(r) for r in rows], indent=2)),
+    ):
+        tmp = out_dir / f"{name}.tmp"
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, out_dir / name)
