@@ -39,21 +39,10 @@ import numpy as np
 import pinocchio as pin
 
 from gaitlib.model.cassie import CassieModel, euler_from_rotation
+from gaitlib.model.outputs import N_OUTPUTS, OUTPUT_NAMES
 
 __all__ = ["N_OUTPUTS", "OUTPUT_NAMES", "OutputDynamics", "OutputState"]
 
-OUTPUT_NAMES: tuple[str, ...] = (
-    "pelvis_roll",
-    "pelvis_pitch",
-    "stance_hip_yaw",
-    "swing_hip_yaw",
-    "com_height",
-    "swing_foot_x",
-    "swing_foot_y",
-    "swing_foot_z",
-    "swing_foot_pitch",
-)
-N_OUTPUTS = len(OUTPUT_NAMES)
 _LOCAL = pin.ReferenceFrame.LOCAL
 _WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _STANCE_ROWS = [0, 1, 2, 4, 5]  # contact frame: x, y, z translation; pitch, yaw rotation

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from gaitlib.model.cassie import CassieModel
+from gaitlib.model.cassie import CassieModel, internal_constraint_residual
 
 GRAVITY = 9.81
 
@@ -106,25 +106,7 @@ class _Kin:
         self.B = robot.input_matrix()
 
     def internal(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        model, data = self.model, self.data
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        rows, jac = [], []
-        for side in ("left", "right"):
-            jid = model.getJointId(f"{side}-shin")
-            rows.append(q[model.idx_qs[jid]])
-            row = np.zeros(model.nv)
-            row[model.idx_vs[jid]] = 1.0
-            jac.append(row)
-            closure = next(c for c in self.robot.description.closures if c.name.startswith(side))
-            ia, ib = model.getFrameId(closure.frame_a), model.getFrameId(closure.frame_b)
-            d = data.oMf[ia].translation - data.oMf[ib].translation
-            dist = float(np.linalg.norm(d))
-            Ja = pin.getFrameJacobian(model, data, ia, pin.LOCAL_WORLD_ALIGNED)[:3]
-            Jb = pin.getFrameJacobian(model, data, ib, pin.LOCAL_WORLD_ALIGNED)[:3]
-            rows.append(dist - closure.length_m)
-            jac.append(d @ (Ja - Jb) / dist)
-        return np.array(rows), np.array(jac)
+        return internal_constraint_residual(self.robot, q, self.model, self.data)
 
     def contact_jacobian(self, q: np.ndarray, frame: str) -> np.ndarray:
         fid = self.model.getFrameId(frame)

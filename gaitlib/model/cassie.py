@@ -254,23 +254,27 @@ def load_cassie(model_dir: str | None = None) -> CassieModel:
 
 
 def internal_constraint_residual(
-    robot: CassieModel, q: np.ndarray
+    robot: CassieModel, q: np.ndarray, model: pin.Model | None = None, data: pin.Data | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Spring/closure residual (4,) and Jacobian (4 × 20) with Pinocchio numerics.
+    """Spring/closure residual (4,) and Jacobian (4 × nv) with Pinocchio numerics.
 
     Rows per leg (left, right): knee spring ``shin = 0`` [rad]; achilles rod
-    ``|p_a - p_b| - L`` [m]. This is the numerical twin of
+    ``|p_a - p_b| - L`` [m]. ``model`` is either layout's Pinocchio model (default: the Euler
+    layout, ``robot.pinocchio_euler``; the verifier passes the free-flyer ``robot.pinocchio``).
+    This is the numerical twin of
     :attr:`gaitlib.model.symbolic.SymbolicModel.internal_constraints`.
     """
-    model = robot.pinocchio_euler
-    data = model.createData()
+    model = model if model is not None else robot.pinocchio_euler
+    data = data if data is not None else model.createData()
     pin.computeJointJacobians(model, data, q)
     pin.updateFramePlacements(model, data)
     rows, jac = [], []
     for side in ("left", "right"):
-        i = robot.index(f"{side}-shin")
-        rows.append(q[i])
-        jac.append(np.eye(robot.nv)[i])
+        jid = model.getJointId(f"{side}-shin")
+        rows.append(q[model.idx_qs[jid]])
+        row = np.zeros(model.nv)
+        row[model.idx_vs[jid]] = 1.0
+        jac.append(row)
         closure = next(c for c in robot.description.closures if c.name.startswith(side))
         ia, ib = model.getFrameId(closure.frame_a), model.getFrameId(closure.frame_b)
         d = data.oMf[ia].translation - data.oMf[ib].translation

@@ -27,7 +27,7 @@ from gaitlib.library import (
 )
 from gaitlib.library.verify import VerificationReport
 from gaitlib.model.cassie import CassieModel
-from gaitlib.optimization.outputs import OUTPUT_NAMES
+from gaitlib.model.outputs import OUTPUT_NAMES
 from gaitlib.optimization.problem import slope_direction
 from gaitlib.optimization.solution import GaitSolution
 

@@ -29,19 +29,6 @@ from gaitlib.model.cassie import CassieModel
 from gaitlib.model.symbolic import SymbolicModel
 from gaitlib.optimization.hybrid import Side
 
-OUTPUT_NAMES: tuple[str, ...] = (
-    "pelvis_roll",
-    "pelvis_pitch",
-    "stance_hip_yaw",
-    "swing_hip_yaw",
-    "com_height",
-    "swing_foot_x",
-    "swing_foot_y",
-    "swing_foot_z",
-    "swing_foot_pitch",
-)
-N_OUTPUTS = len(OUTPUT_NAMES)
-
 
 def output_function(sym: SymbolicModel, stance: Side) -> ca.Function:
     """``y = h(q)`` (9,) for a domain with ``stance`` foot on the ground."""

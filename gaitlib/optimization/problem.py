@@ -34,9 +34,10 @@ import casadi as ca
 import numpy as np
 
 from gaitlib.model.cassie import CassieModel, load_cassie
+from gaitlib.model.outputs import N_OUTPUTS
 from gaitlib.model.symbolic import GRAVITY, SymbolicModel
 from gaitlib.optimization.hybrid import HybridSystem, Side, walking_cycle
-from gaitlib.optimization.outputs import N_OUTPUTS, output_function, output_jacobian
+from gaitlib.optimization.outputs import output_function, output_jacobian
 from gaitlib.optimization.spec import GaitSpec, PhaseKind, Transcription
 
 TORQUE_SCALE = 100.0  # [N·m] per unit of the scaled torque variables

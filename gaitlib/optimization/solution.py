@@ -14,8 +14,8 @@ import numpy as np
 
 from gaitlib.library.verify import VerificationReport, VerifyTolerances, verify_gait
 from gaitlib.model.cassie import CassieModel
+from gaitlib.model.outputs import OUTPUT_NAMES
 from gaitlib.optimization.hybrid import Side
-from gaitlib.optimization.outputs import OUTPUT_NAMES
 from gaitlib.optimization.spec import GaitSpec
 
 
