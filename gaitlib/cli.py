@@ -104,7 +104,11 @@ def _cmd_generate(args: argparse.Namespace) -> int:
 
     from gaitlib.library import GaitLibrary, default_gait_id
     from gaitlib.model.cassie import load_cassie
-    from gaitlib.optimization.export import export_gait, solution_from_record, to_gait_record
+    from gaitlib.optimization.export import (
+        UnverifiedGaitError,
+        export_gait,
+        solution_from_record,
+    )
     from gaitlib.optimization.solve import optimize_gait
 
     robot = load_cassie()
@@ -128,7 +132,8 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     report = solution.verify()
     if not args.quiet or not report.passed:
         print(report.table())
-    to_gait_record(solution, report, gait_id)  # raises UnverifiedGaitError before any write
+    if not report.passed:
+        raise UnverifiedGaitError(report)  # before any folder or file is created
     out.parent.mkdir(parents=True, exist_ok=True)
     export_gait(out, solution, report, gait_id=gait_id, provenance={"command": "gaitlib generate"})
     s = solution.stats

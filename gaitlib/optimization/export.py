@@ -28,7 +28,6 @@ from gaitlib.library import (
 from gaitlib.library.verify import VerificationReport
 from gaitlib.model.cassie import CassieModel
 from gaitlib.model.outputs import OUTPUT_NAMES
-from gaitlib.optimization.problem import slope_direction
 from gaitlib.optimization.solution import GaitSolution
 
 
@@ -57,16 +56,17 @@ def model_info(robot: CassieModel) -> ModelInfo:
     )
 
 
-def alip_quantities(
-    robot: CassieModel, q: np.ndarray, v: np.ndarray, contact_frame: str, incline_deg: float
-):
-    """Nominal ALIP quantities at each sample (Pinocchio layout), about the stance contact."""
+def alip_quantities(robot: CassieModel, q: np.ndarray, v: np.ndarray, contact_frame: str):
+    """Nominal ALIP quantities at each sample (Pinocchio layout), about the stance contact.
+
+    θ is measured from gravity's direction, so the same definition holds on any incline.
+    """
     import pinocchio as pin
 
     model = robot.pinocchio
     data = model.createData()
     fid = model.getFrameId(contact_frame)
-    forward = slope_direction(0.0)
+    forward = np.array([1.0, 0.0, 0.0])  # the walking direction (world x)
     rows = []
     for qk, vk in zip(q, v, strict=True):
         pin.framesForwardKinematics(model, data, qk)
@@ -87,7 +87,6 @@ def alip_quantities(
     rows = np.array(rows)
     names = ["theta_sagittal", "L_sagittal", "r_sagittal", "rdot_sagittal"]
     names += ["theta_lateral", "L_lateral", "r_lateral", "rdot_lateral"]
-    del incline_deg  # θ is measured from gravity's direction, so no incline correction
     return {f"alip/{n}": rows[:, i] for i, n in enumerate(names)}
 
 
@@ -115,7 +114,7 @@ def to_gait_record(
             "a_euler": d.a,
             "contact_multipliers": d.contact_multipliers,
         }
-        extras.update(alip_quantities(robot, pd.q, pd.v, d.contact_frame, spec.incline_deg))
+        extras.update(alip_quantities(robot, pd.q, pd.v, d.contact_frame))
         domains.append(
             DomainRecord(
                 stance=d.stance.value,
