@@ -241,7 +241,11 @@ def _cmd_experiments(args: argparse.Namespace) -> int:
     from gaitlib.sim.experiments import run_experiments
 
     rows = run_experiments(
-        args.out, args.library, names=tuple(args.only) if args.only else None, seed=args.seed
+        args.out,
+        args.library,
+        names=tuple(args.only) if args.only else None,
+        seed=args.seed,
+        pushes=args.pushes,
     )
     print(f"{sum(r.passed for r in rows)} of {len(rows)} pass; summary in {args.out}/summary.md")
     return EXIT_OK if all(r.passed for r in rows) else EXIT_FAILURE
@@ -332,6 +336,11 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--out", default="docs/results", help="output folder (default docs/results)")
     exp.add_argument("--only", nargs="+", help="scenario names to run (default: all)")
     exp.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    exp.add_argument(
+        "--pushes",
+        action="store_true",
+        help="also bisect the largest survived pelvis push per direction (slow: ~21 runs)",
+    )
     exp.set_defaults(func=_cmd_experiments)
 
     model = sub.add_parser("model", help="inspect or regenerate the robot model")

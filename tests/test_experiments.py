@@ -1,11 +1,20 @@
-"""The experiments table: one row per scenario, pass/fail by the paper's criteria."""
+"""The experiments table: one row per scenario, pass/fail by the paper's criteria, and the push
+sweep's table."""
 
 from __future__ import annotations
 
 import json
 import shutil
 
-from gaitlib.sim.experiments import default_scenario_dir, run_experiments
+from gaitlib.cli import build_parser
+from gaitlib.sim import experiments
+from gaitlib.sim.experiments import (
+    PAPER_EXPERIMENTS,
+    PUSH_SCENARIO,
+    default_scenario_dir,
+    run_experiments,
+)
+from gaitlib.sim.pushes import DirectionResult, PushDirection, PushSweep, PushSweepConfig, PushTrial
 
 
 def test_experiments_write_a_summary_row_per_scenario_with_its_verdict(tmp_path):
@@ -28,3 +37,56 @@ def test_experiments_write_a_summary_row_per_scenario_with_its_verdict(tmp_path)
     data = json.loads((tmp_path / "results" / "summary.json").read_text())
     assert data[0]["scenario"] == "walkway_0.5mps"
     assert (tmp_path / "results" / "walkway_0.5mps" / "metrics.json").is_file()
+
+
+def test_every_experiment_has_a_shipped_scenario_and_robustness_is_group_6():
+    """Each row names a file in recipes/scenarios; group 6 holds the five perturbations and the
+    push sweep's base scenario is shipped too."""
+    folder = default_scenario_dir()
+    for _, name in PAPER_EXPERIMENTS:
+        assert (folder / f"{name}.toml").is_file(), name
+    robust = [n for g, n in PAPER_EXPERIMENTS if g == "6 robustness"]
+    assert sorted(robust) == sorted(
+        f"robust_{e}"
+        for e in ("mass_plus10", "mass_minus10", "stiffness_plus10", "stiffness_minus10", "noise")
+    )
+    assert (folder / f"{PUSH_SCENARIO}.toml").is_file()
+    assert build_parser().parse_args(["experiments", "--pushes"]).pushes
+    assert not build_parser().parse_args(["experiments"]).pushes
+
+
+def test_the_push_sweep_adds_a_table_of_survived_and_fallen_forces_per_direction(
+    tmp_path, monkeypatch
+):
+    """pushes=True: summary.md gets one row per direction (largest survived, smallest fallen or
+    'none ≤ max', impulse) and push_sweep.json the trials; the sweep itself is faked here."""
+    F, B, L = PushDirection.FORWARD, PushDirection.BACKWARD, PushDirection.LEFT
+    config = PushSweepConfig()
+
+    def bracket(d, survived, fallen):
+        return DirectionResult(d, survived, fallen, survived * 0.2, (PushTrial(200.0, True),))
+
+    sweep = PushSweep(
+        "robust-pushes",
+        8.115,
+        config,
+        (bracket(F, 125.0, 137.5), bracket(B, 87.5, 100.0), bracket(L, 400.0, None)),
+        baseline_steps=20,
+    )
+    seen = {}
+
+    def fake(scenario, controller, out_dir, **kwargs):
+        seen.update(scenario=scenario.name, out_dir=out_dir, **kwargs)
+        return sweep
+
+    monkeypatch.setattr(experiments, "largest_survived_push", fake)
+    rows = run_experiments(tmp_path, "lib.h5", names=(), pushes=True, seed=3, log=lambda _: None)
+    assert rows == [] and seen["scenario"] == "robust-pushes" and seen["seed"] == 3
+    assert seen["library"] == "lib.h5" and seen["out_dir"] == tmp_path / "pushes"
+    summary = (tmp_path / "summary.md").read_text()
+    assert "| direction | largest survived [N] | smallest fallen [N] | impulse [N·s] |" in summary
+    assert "| forward (+x) | 125 | 137.5 | 25 |" in summary
+    assert "| backward (−x) | 87.5 | 100 | 17.5 |" in summary
+    assert "| left (+y) | 400 | none ≤ 400 | 80 |" in summary
+    stored = json.loads((tmp_path / "push_sweep.json").read_text())
+    assert stored["push_time_s"] == 8.115 and stored["directions"][0]["smallest_fallen_N"] == 137.5

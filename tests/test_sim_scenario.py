@@ -9,11 +9,12 @@ import numpy as np
 import pytest
 from scipy.interpolate import CubicHermiteSpline
 
-from gaitlib.errors import GaitlibError
+from gaitlib.errors import ConfigError, GaitlibError
 from gaitlib.sim.errors import ScenarioError
 from gaitlib.sim.profile import PEAK_ACCEL_FACTOR, PEAK_RATE_FACTOR, Profile
 from gaitlib.sim.scenario import (
     MAX_INCLINE_ACCEL_DEGPS2,
+    ModelScaling,
     SurfaceKind,
     load_scenario,
 )
@@ -49,6 +50,8 @@ def test_the_paper_scenarios_are_all_shipped():
         for d in ("4deg_2.0mps", "8deg_2.0mps", "15deg_1.5mps", "20deg_1.5mps")
     }
     expected |= {f"walkway_{v}mps" for v in ("0.5", "0.8", "1.2")}
+    expected |= {f"robust_{e}" for e in ("mass_plus10", "mass_minus10", "noise", "pushes")}
+    expected |= {"robust_stiffness_plus10", "robust_stiffness_minus10"}
     assert expected <= names
 
 
@@ -74,6 +77,56 @@ def test_paper_speeds_and_inclines_are_reached(tmp_path):
     assert walkway.velocity_x(10.0) == pytest.approx(1.2)  # carries the robot forwards
     up_down = load_scenario(RECIPES / "treadmill_incline_0_20_0deg_0.9mps.toml").surfaces[0]
     assert [round(math.degrees(up_down.incline_rad(t)), 9) for t in (4, 25, 50)] == [0, 20, 0]
+
+
+def test_robustness_scenarios_perturb_one_thing_each_on_the_flat_0_5mps_treadmill():
+    """Mass ±10 %, spring stiffness ±10 %, sensor noise: the same 20 s flat treadmill at
+    0.5 m/s, and each file changes only its own perturbation."""
+    expected = {
+        "robust_mass_plus10": ModelScaling(mass_scale=1.1),
+        "robust_mass_minus10": ModelScaling(mass_scale=0.9),
+        "robust_stiffness_plus10": ModelScaling(spring_stiffness_scale=1.1),
+        "robust_stiffness_minus10": ModelScaling(spring_stiffness_scale=0.9),
+        "robust_noise": ModelScaling(),
+        "robust_pushes": ModelScaling(),
+    }
+    for stem, model in expected.items():
+        scenario = load_scenario(RECIPES / f"{stem}.toml")
+        (belt,) = scenario.surfaces
+        assert scenario.duration_s == 20.0 and scenario.model == model, stem
+        assert belt.kind is SurfaceKind.TREADMILL and belt.incline_rad(15.0) == 0.0
+        assert belt.speed_mps.value(15.0) == scenario.robot.speed_profile_mps.value(15.0) == 0.5
+        assert scenario.noise.any == (stem == "robust_noise"), stem
+        assert bool(scenario.pushes) == (stem == "robust_pushes"), stem
+    noise = load_scenario(RECIPES / "robust_noise.toml").noise
+    assert noise.joint_position_rad == 1e-3 and noise.pelvis_orientation_rad == 0.005
+
+
+def test_model_scaling_defaults_to_the_nominal_robot_and_reads_the_model_table(tmp_path):
+    """No [model] table: both scales 1 (old files keep their meaning under schema 1); the
+    table's keys are read as given."""
+    assert load_scenario(_write(tmp_path, MINIMAL)).model == ModelScaling(1.0, 1.0)
+    text = MINIMAL + "\n[model]\nmass_scale = 1.1\nspring_stiffness_scale = 0.9\n"
+    assert load_scenario(_write(tmp_path, text)).model == ModelScaling(1.1, 0.9)
+
+
+@pytest.mark.parametrize("field", ["mass_scale", "spring_stiffness_scale"])
+@pytest.mark.parametrize("value", [0.49, 1.51, math.inf, math.nan])
+def test_model_scales_outside_half_to_one_and_a_half_are_refused_naming_field_value_range(
+    tmp_path, field, value
+):
+    """In code a ConfigError, in a file a ScenarioError at model.<field>; both name the value and
+    the allowed range [0.5, 1.5]. The ends of the range are allowed."""
+    with pytest.raises(ConfigError) as info:
+        ModelScaling(**{field: value})
+    assert info.value.field == field and "[0.5, 1.5]" in str(info.value)
+    assert ModelScaling(**{field: 0.5}) and ModelScaling(**{field: 1.5})
+    if math.isfinite(value):
+        path = _write(tmp_path, MINIMAL + f"\n[model]\n{field} = {value}\n")
+        with pytest.raises(ScenarioError) as err:
+            load_scenario(path)
+        assert err.value.key == f"model.{field}"
+        assert str(value) in str(err.value) and "[0.5, 1.5]" in str(err.value)
 
 
 def _write(tmp_path: Path, text: str) -> Path:
@@ -139,6 +192,13 @@ BAD_CASES = [
         "noise.joint_position_rad",
     ),
     ("unknown noise", MINIMAL + "\n[noise]\nimu_bias = 1e-3\n", "noise.imu_bias"),
+    ("unknown model key", MINIMAL + "\n[model]\nmass = 1.1\n", "model.mass"),
+    ("string model scale", MINIMAL + '\n[model]\nmass_scale = "1.1"\n', "model.mass_scale"),
+    (
+        "spring scale out of range",
+        MINIMAL + "\n[model]\nspring_stiffness_scale = 2.0\n",
+        "model.spring_stiffness_scale",
+    ),
 ]
 
 

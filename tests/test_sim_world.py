@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from gaitlib.sim.model import load_mujoco_model
+from gaitlib.sim.names import SPRING_JOINTS
 from gaitlib.sim.profile import PEAK_ACCEL_FACTOR
 from gaitlib.sim.scenario import MAX_INCLINE_ACCEL_DEGPS2, scenario_from_dict
 from gaitlib.sim.world import FLOOR_GEOM, World
@@ -20,16 +21,18 @@ def cassie():
     return load_mujoco_model()
 
 
-def _scenario(*belts: dict, duration_s: float = 4.0):
+def _scenario_dict(*belts: dict, duration_s: float = 4.0) -> dict:
     ground = {"name": "ground", "kind": "ground", "start_x_m": -1.0, "length_m": 2.0}
-    return scenario_from_dict(
-        {
-            "schema_version": 1,
-            "name": "world",
-            "duration_s": duration_s,
-            "surfaces": [ground, *belts],
-        }
-    )
+    return {
+        "schema_version": 1,
+        "name": "world",
+        "duration_s": duration_s,
+        "surfaces": [ground, *belts],
+    }
+
+
+def _scenario(*belts: dict, duration_s: float = 4.0):
+    return scenario_from_dict(_scenario_dict(*belts, duration_s=duration_s))
 
 
 def _box(x: float):
@@ -178,3 +181,61 @@ def test_moving_surfaces_keep_their_place_while_their_surface_moves(cassie):
     assert abs(d.geom_xpos[geom][0] - x0) <= 1.0 * m.opt.timestep + 1e-12
     slide = m.joint("belt-belt").dofadr[0]
     assert d.qvel[slide] == pytest.approx(1.0, rel=1e-4)
+
+
+def _robot_bodies(world: World) -> np.ndarray:
+    m = world.model
+    return np.flatnonzero(m.body_rootid == world.pelvis)
+
+
+def test_mass_scale_scales_every_robot_body_and_the_total_robot_mass_exactly(cassie):
+    """[model] mass_scale = 1.1: each robot body's mass and principal inertia are 1.1 times the
+    nominal world's, centre of mass and axes unchanged; the compiled robot subtree mass and the
+    gravity force MuJoCo computes on the free joint are 1.1 × 32.94 kg; the surfaces keep their
+    masses."""
+    belt = {"name": "tm", "kind": "treadmill", "start_x_m": 1.5, "length_m": 2.0}
+    nominal = World(cassie, _scenario(belt))
+    scaled = World(
+        cassie,
+        scenario_from_dict(
+            {**_scenario_dict(belt), "model": {"mass_scale": 1.1}},
+        ),
+    )
+    m0, m1 = nominal.model, scaled.model
+    robot = _robot_bodies(nominal)
+    assert np.array_equal(robot, _robot_bodies(scaled)) and len(robot) == cassie.model.nbody - 1
+    total = cassie.model.body_subtreemass[cassie.model.body("cassie-pelvis").id]
+    assert m0.body_subtreemass[nominal.pelvis] == pytest.approx(total, rel=1e-12)
+    assert m1.body_subtreemass[scaled.pelvis] == pytest.approx(1.1 * total, rel=1e-12)
+    assert m1.body_mass[robot].sum() == pytest.approx(1.1 * m0.body_mass[robot].sum(), rel=1e-12)
+    np.testing.assert_allclose(m1.body_mass[robot], 1.1 * m0.body_mass[robot], rtol=1e-12)
+    np.testing.assert_allclose(m1.body_inertia[robot], 1.1 * m0.body_inertia[robot], rtol=1e-9)
+    np.testing.assert_allclose(m1.body_ipos[robot], m0.body_ipos[robot], atol=1e-12)
+    others = np.setdiff1d(np.arange(m0.nbody), robot)
+    assert np.array_equal(m1.body_mass[others], m0.body_mass[others])
+    assert np.array_equal(m1.dof_armature, m0.dof_armature)  # rotors are not body inertia
+    # Dynamics see it: at rest the free joint's vertical bias force is the robot's weight.
+    for world, mass in ((nominal, total), (scaled, 1.1 * total)):
+        world.place_robot(cassie.standing_qpos)
+        g = -world.model.opt.gravity[2]
+        assert world.data.qfrc_bias[2] == pytest.approx(mass * g, rel=1e-9)
+
+
+def test_spring_stiffness_scale_scales_the_knee_and_heel_springs_and_nothing_else(cassie):
+    """[model] spring_stiffness_scale = 0.9: the shin (1500 N·m/rad) and heel-spring
+    (1250 N·m/rad) joints of both legs are at 0.9 times that in the compiled arrays; every other
+    joint's stiffness, every damping and spring rest position and the masses are unchanged."""
+    nominal = World(cassie, _scenario())
+    scaled = World(
+        cassie, scenario_from_dict({**_scenario_dict(), "model": {"spring_stiffness_scale": 0.9}})
+    )
+    m0, m1 = nominal.model, scaled.model
+    springs = [m0.joint(name).id for name in SPRING_JOINTS]
+    assert sorted(m0.jnt_stiffness[springs]) == [1250.0, 1250.0, 1500.0, 1500.0]
+    np.testing.assert_allclose(m1.jnt_stiffness[springs], 0.9 * m0.jnt_stiffness[springs])
+    rest = np.setdiff1d(np.arange(m0.njnt), springs)
+    assert np.array_equal(m1.jnt_stiffness[rest], m0.jnt_stiffness[rest])
+    assert np.all(m0.jnt_stiffness[rest] == 0.0)  # the springs are the only stiff joints
+    assert np.array_equal(m1.dof_damping, m0.dof_damping)
+    assert np.array_equal(m1.qpos_spring, m0.qpos_spring)
+    assert np.array_equal(m1.body_mass, m0.body_mass)

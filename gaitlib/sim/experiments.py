@@ -4,6 +4,11 @@
 one folder of metrics and plots per scenario and a ``summary.md`` / ``summary.json`` with a row
 per experiment. A row passes when the robot does not fall for the whole scenario and the stance
 ankle torque stays within ±23 N·m, the paper's bound.
+
+With ``pushes=True`` it also runs the push sweep of the robustness group
+(:func:`gaitlib.sim.pushes.largest_survived_push` on ``robust_pushes.toml``) into ``pushes/``,
+writes ``push_sweep.json`` and adds a table of the largest survived and smallest fallen push per
+direction to ``summary.md``.
 """
 
 from __future__ import annotations
@@ -13,7 +18,9 @@ import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from gaitlib.sim.pushes import PushSweep, PushSweepConfig, largest_survived_push
 from gaitlib.sim.runner import ANKLE_TORQUE_BAND_NM, simulate
+from gaitlib.sim.scenario import load_scenario
 
 # (group, scenario file stem) in the order of the paper's experiments.
 PAPER_EXPERIMENTS: tuple[tuple[str, str], ...] = (
@@ -34,7 +41,13 @@ PAPER_EXPERIMENTS: tuple[tuple[str, str], ...] = (
     ("5 moving walkway", "walkway_0.5mps"),
     ("5 moving walkway", "walkway_0.8mps"),
     ("5 moving walkway", "walkway_1.2mps"),
+    ("6 robustness", "robust_mass_plus10"),
+    ("6 robustness", "robust_mass_minus10"),
+    ("6 robustness", "robust_stiffness_plus10"),
+    ("6 robustness", "robust_stiffness_minus10"),
+    ("6 robustness", "robust_noise"),
 )
+PUSH_SCENARIO = "robust_pushes"  # the base of the push sweep (group 6), not a table row
 
 
 def default_scenario_dir() -> Path:
@@ -65,6 +78,8 @@ def run_experiments(
     scenario_dir: Path | str | None = None,
     controller: str = "walking",
     seed: int = 0,
+    pushes: bool = False,
+    push_config: PushSweepConfig | None = None,
     log=print,
 ) -> list[ExperimentRow]:
     """Run the experiments and write ``summary.md`` and ``summary.json`` into ``out_dir``.
@@ -76,7 +91,14 @@ def run_experiments(
         scenario_dir: Where the scenario files are (default ``recipes/scenarios``).
         controller: Controller name.
         seed: Noise seed, the same for every scenario (reproducible).
+        pushes: Also run the push sweep on ``robust_pushes.toml`` (21 runs of ~12 s with the
+            defaults) and add its table to ``summary.md``.
+        push_config: Settings of the push sweep (default
+            :class:`~gaitlib.sim.pushes.PushSweepConfig`).
         log: Progress printer.
+
+    Raises:
+        SimulationError: with ``pushes``, the robot falls without a push.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -107,17 +129,66 @@ def run_experiments(
         )
         rows.append(row)
         log(f"[{i}/{len(chosen)}] {name}: {'pass' if row.passed else 'FAIL'}")
-    _write_summary(out_dir, rows, library, seed)
+    _write_summary(out_dir, rows, library, seed)  # kept if the push sweep fails
+    if pushes:
+        sweep = largest_survived_push(
+            load_scenario(folder / f"{PUSH_SCENARIO}.toml"),
+            controller,
+            out_dir / "pushes",
+            library=library,
+            seed=seed,
+            config=push_config,
+            log=log,
+        )
+        _write_atomic(out_dir / "push_sweep.json", json.dumps(sweep.to_dict(), indent=2))
+        _write_summary(out_dir, rows, library, seed, sweep)
     return rows
 
 
-def _write_summary(out_dir: Path, rows: list[ExperimentRow], library, seed: int) -> None:
+def _push_lines(sweep: PushSweep) -> list[str]:
+    c = sweep.config
+    lines = [
+        "",
+        "## 6 robustness: pelvis pushes",
+        "",
+        f"Scenario `{PUSH_SCENARIO}` ({sweep.scenario}): one {c.push_duration_s:g} s push on the "
+        f"pelvis at t = {sweep.push_time_s:g} s"
+        + (" (mid-stance)" if c.align_to_mid_stance else "")
+        + f", the run ends {c.recover_s:g} s after it; survived = no fall. Bisection over "
+        f"0–{c.max_force_N:g} N to {c.resolution_N:g} N, {sweep.runs} runs (baseline included). "
+        "The limit lies between the two forces; trials in `push_sweep.json`.",
+        "",
+        "| direction | largest survived [N] | smallest fallen [N] | impulse [N·s] |",
+        "| --- | --- | --- | --- |",
+    ]
+    for r in sweep.results:
+        fallen = (
+            f"{r.smallest_fallen_N:g}"
+            if r.smallest_fallen_N is not None
+            else f"none ≤ {c.max_force_N:g}"
+        )
+        lines.append(
+            f"| {r.direction.value} ({r.direction.axis_label}) | {r.largest_survived_N:g} "
+            f"| {fallen} | {r.largest_survived_impulse_Ns:g} |"
+        )
+    return lines
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def _write_summary(
+    out_dir: Path, rows: list[ExperimentRow], library, seed: int, sweep: PushSweep | None = None
+) -> None:
     lines = [
         "# Experiments: the walking controller on the paper's scenarios",
         "",
         f"Library `{library}`, seed {seed}. Pass: no fall for the whole scenario and stance "
         f"ankle torque within ±{ANKLE_TORQUE_BAND_NM:g} N·m. Regenerate with "
-        "`gaitlib experiments`.",
+        "`gaitlib experiments` (`--pushes` adds the push sweep).",
         "",
         "| group | scenario | result | fell at [s] | simulated / duration [s] | steps "
         "| max stance ankle [N·m] | mean speed error [m/s] | ankle torques |",
@@ -133,11 +204,9 @@ def _write_summary(out_dir: Path, rows: list[ExperimentRow], library, seed: int)
             f"| [plot]({r.scenario}/ankle_torque.png) |"
         )
     passed = sum(r.passed for r in rows)
-    lines += ["", f"{passed} of {len(rows)} experiments pass.", ""]
-    for name, text in (
-        ("summary.md", "\n".join(lines)),
-        ("summary.json", json.dumps([asdict(r) for r in rows], indent=2)),
-    ):
-        tmp = out_dir / f"{name}.tmp"
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, out_dir / name)
+    lines += ["", f"{passed} of {len(rows)} experiments pass."]
+    if sweep is not None:
+        lines += _push_lines(sweep)
+    lines.append("")
+    _write_atomic(out_dir / "summary.md", "\n".join(lines))
+    _write_atomic(out_dir / "summary.json", json.dumps([asdict(r) for r in rows], indent=2))

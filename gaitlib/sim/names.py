@@ -26,6 +26,9 @@ LEG_MOTORS = ("hip-roll", "hip-yaw", "hip-pitch", "knee", "foot")
 
 JOINT_NAMES = tuple(f"{side}-{j}" for side in SIDES for j in LEG_JOINTS)
 MOTOR_NAMES = tuple(f"{side}-{m}" for side in SIDES for m in LEG_MOTORS)
+# The passive springs, modelled as joints with stiffness: knee (shin) and heel (the leaf spring
+# at the tarsus that the achilles rod pulls on).
+SPRING_JOINTS = tuple(f"{side}-{j}" for side in SIDES for j in ("shin", "heel-spring"))
 FOOT_BODIES = tuple(f"{side}-foot" for side in SIDES)
 TOE_MOTORS = tuple(f"{side}-foot" for side in SIDES)
 

@@ -417,6 +417,8 @@ def _metrics(scenario, cassie, controller_name, seed, log, fall, simulated, wall
             "generated": cassie.generated,
             "sha256": cassie.sha256,
             "timestep_s": dt,
+            "mass_scale": scenario.model.mass_scale,
+            "spring_stiffness_scale": scenario.model.spring_stiffness_scale,
         },
         "duration_s": scenario.duration_s,
         "simulated_s": simulated,

@@ -3,7 +3,8 @@
 A scenario is a row of surfaces along the world x axis (stationary ground, possibly inclined;
 treadmills whose belt speed and incline follow profiles; moving walkways), the robot's start
 position and commanded speed relative to the surface under it, pushes on the pelvis, sensor
-noise, a duration and a seed. The file format is documented in ``docs/scenarios.md``;
+noise, errors of the simulated robot's model (mass and spring stiffness scales), a duration and
+a seed. The file format is documented in ``docs/scenarios.md``;
 :func:`load_scenario` reads one and every error names the file and the key.
 
 Surfaces and their conventions are in :mod:`gaitlib.sim.surface`, profiles in
@@ -34,6 +35,8 @@ from gaitlib.sim.surface import (
 __all__ = [
     "MAX_INCLINE_ACCEL_DEGPS2",
     "MAX_INCLINE_DEG",
+    "MODEL_SCALE_RANGE",
+    "ModelScaling",
     "Pivot",
     "Push",
     "RobotSetup",
@@ -49,6 +52,7 @@ SCHEMA_VERSION = 1
 MAX_DURATION_S = 600.0
 MAX_ROBOT_SPEED_MPS = 3.0
 LEVEL_TOL_DEG = 1e-6
+MODEL_SCALE_RANGE = (0.5, 1.5)  # allowed mass and spring stiffness scales [-]
 
 
 @dataclass(frozen=True)
@@ -93,6 +97,30 @@ class SensorNoise:
 
 
 @dataclass(frozen=True)
+class ModelScaling:
+    """Errors of the simulated robot against its nominal model (the controller is not told).
+
+    Applied by :class:`gaitlib.sim.world.World` to the robot only, never to the surfaces.
+
+    Attributes:
+        mass_scale: Factor on the mass and the rotational inertia of every robot body (a uniform
+            density error; motor armature is not a body inertia and stays) [-].
+        spring_stiffness_scale: Factor on the stiffness of the knee (``{side}-shin``) and heel
+            (``{side}-heel-spring``) spring joints,
+            :data:`gaitlib.sim.names.SPRING_JOINTS` [-].
+    """
+
+    mass_scale: float = 1.0
+    spring_stiffness_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        low, high = MODEL_SCALE_RANGE
+        for key, value in self.__dict__.items():
+            if not (math.isfinite(value) and low <= value <= high):
+                raise ConfigError(key, value, f"a scale in [{low:g}, {high:g}]")
+
+
+@dataclass(frozen=True)
 class RobotSetup:
     """Where the robot starts (standing) and how fast it is told to walk.
 
@@ -124,6 +152,7 @@ class Scenario:
     robot: RobotSetup = field(default_factory=RobotSetup)
     pushes: tuple[Push, ...] = ()
     noise: SensorNoise = field(default_factory=SensorNoise)
+    model: ModelScaling = field(default_factory=ModelScaling)
     seed: int = 0
     description: str = ""
     path: Path | None = None
@@ -193,6 +222,7 @@ _TOP_KEYS = {
     "surfaces",
     "pushes",
     "noise",
+    "model",
 }
 _SURFACE_KEYS = {
     "name",
@@ -209,6 +239,7 @@ _SURFACE_KEYS = {
 }
 _ROBOT_KEYS = {"start_x_m", "speed_profile"}
 _NOISE_KEYS = set(SensorNoise.__dataclass_fields__)
+_MODEL_KEYS = set(ModelScaling.__dataclass_fields__)
 
 
 class _Reader:
@@ -370,6 +401,12 @@ def scenario_from_dict(data: dict[str, Any], path: Path | None = None) -> Scenar
     noise = _wrap(
         r, "noise.", lambda: SensorNoise(**{k: r.number(noise_raw, k, "noise.") for k in noise_raw})
     )
+    model_raw = r.table(data.get("model", {}), "model", _MODEL_KEYS)
+    model = _wrap(
+        r,
+        "model.",
+        lambda: ModelScaling(**{k: r.number(model_raw, k, "model.") for k in model_raw}),
+    )
     seed = data.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int):
         raise r.fail("seed", f"must be an integer, found {seed!r}")
@@ -385,6 +422,7 @@ def scenario_from_dict(data: dict[str, Any], path: Path | None = None) -> Scenar
             robot=robot,
             pushes=tuple(pushes),
             noise=noise,
+            model=model,
             path=path,
         ),
     )

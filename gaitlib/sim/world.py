@@ -13,6 +13,9 @@ Every surface is a box whose top face is the walking surface:
   not geometry teleported under the feet.
 
 Below everything a floor catches what falls into a gap (1 m under the lowest surface).
+
+The scenario's model errors (:class:`~gaitlib.sim.scenario.ModelScaling`) are applied to the
+robot's spec before any surface is added (:func:`scale_robot`), so they touch the robot only.
 """
 
 from __future__ import annotations
@@ -25,8 +28,14 @@ import numpy as np
 
 from gaitlib.sim.errors import SimulationError
 from gaitlib.sim.model import MujocoCassie
-from gaitlib.sim.names import GEOM_GROUP_GROUND, PELVIS_BODY, contact_bits, ground_conaffinity
-from gaitlib.sim.scenario import Scenario, Surface
+from gaitlib.sim.names import (
+    GEOM_GROUP_GROUND,
+    PELVIS_BODY,
+    SPRING_JOINTS,
+    contact_bits,
+    ground_conaffinity,
+)
+from gaitlib.sim.scenario import ModelScaling, Scenario, Surface
 
 BOX_THICKNESS_M = 0.2
 KINEMATIC_ARMATURE = 1e6  # [kg] or [kg·m²]: makes a driven joint insensitive to contact forces
@@ -62,6 +71,7 @@ class World:
         spec = cassie.spec()
         for key in list(spec.keys):  # keyframes no longer fit once the world adds joints
             spec.delete(key)
+        scale_robot(spec, scenario.model)  # the spec holds the robot alone here
         spec.worldbody.add_light(pos=[0, -2, 4], dir=[0, 0.45, -0.9], diffuse=[0.8] * 3)
         ground = [self._add_surface(spec, surface) for surface in scenario.surfaces]
         lowest = min(s.height_at(x, 0.0) for s in scenario.surfaces for x in s.extent_x(0.0))
@@ -197,6 +207,36 @@ class World:
         surface = self.scenario.nearest_surface(x, t)
         low, high = surface.extent_x(t)
         return surface.height_at(min(max(x, low), high), t), surface
+
+
+def scale_robot(spec: mujoco.MjSpec, scaling: ModelScaling) -> None:
+    """Apply model errors to a spec that holds the robot alone (every body but the world).
+
+    Masses and inertias are scaled as MuJoCo compiles them (so a body whose inertia comes from
+    its geoms is scaled too): each body gets an explicit inertial with ``mass_scale`` times its
+    compiled mass and principal inertia, at the same centre of mass and principal axes. The
+    stiffness of each joint in :data:`~gaitlib.sim.names.SPRING_JOINTS` is multiplied by
+    ``spring_stiffness_scale``; the springs' rest positions and damping do not change.
+
+    Raises:
+        SimulationError: a spring joint is missing from the spec.
+    """
+    if scaling.mass_scale != 1.0:
+        compiled = spec.compile()
+        for body in spec.bodies[1:]:  # [0] is the world
+            i = body.id
+            body.explicitinertial = True
+            body.mass = float(compiled.body_mass[i]) * scaling.mass_scale
+            body.inertia = compiled.body_inertia[i] * scaling.mass_scale
+            body.fullinertia = [math.nan] * 6  # principal inertia about iquat, not a full matrix
+            body.ipos = compiled.body_ipos[i].copy()
+            body.iquat = compiled.body_iquat[i].copy()
+    if scaling.spring_stiffness_scale != 1.0:
+        for name in SPRING_JOINTS:
+            joint = spec.joint(name)
+            if joint is None:
+                raise SimulationError(f"the robot has no spring joint {name!r} to scale")
+            joint.stiffness = joint.stiffness * scaling.spring_stiffness_scale
 
 
 def _lowest_foot_point(model: mujoco.MjModel, data: mujoco.MjData) -> float:
