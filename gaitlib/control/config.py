@@ -47,11 +47,14 @@ def _paper_bands() -> tuple[GaitBand, ...]:
 def _default_kp() -> tuple[float, ...]:
     # pelvis roll, pitch, stance/swing hip yaw, CoM height, swing foot x, y, z, swing pitch
     # (output linearization only)
-    return (400.0, 400.0, 200.0, 200.0, 400.0, 400.0, 400.0, 400.0, 200.0)
+    # (output linearization only). The swing foot pitch is stiffer: at 200 / 28 it lagged
+    # 0.25–0.3 rad at touchdown above 1 m/s, the toe struck first and the steps ended at
+    # s ≈ 0.91 until the robot fell behind the belt at 1.5 m/s (measured).
+    return (400.0, 400.0, 200.0, 200.0, 400.0, 400.0, 400.0, 400.0, 800.0)
 
 
 def _default_kd() -> tuple[float, ...]:
-    return (40.0, 40.0, 28.0, 28.0, 40.0, 40.0, 40.0, 40.0, 28.0)
+    return (40.0, 40.0, 28.0, 28.0, 40.0, 40.0, 40.0, 40.0, 56.0)
 
 
 @dataclass(frozen=True)
@@ -73,8 +76,19 @@ class WalkingConfig:
             the stance sole's lower point (plus the incline's rise) [m] ...
         touchdown_spring_rad: ... and the foot descending or the swing knee spring deflected
             beyond this [rad].
+        touchdown_load_spring_rad: ... or, whatever the geometry says, the swing knee spring
+            deflected beyond this (it stays within 0.005 rad in late swing and passes 0.08 rad
+            within a few ms of a touchdown, measured at 1.5 m/s) [rad].
+        touchdown_stalled_height_m: ... or, 10 ms past s = 1, the swing foot no longer
+            descending (> −0.1 m/s) with its lower point within this of the expected ground [m].
         max_phase: Phase at which the step is ended without a detected touchdown [-].
+        late_descent_mps: Past s = 1 without a touchdown, the swing-foot height target keeps
+            descending at this speed (held at its end value, the foot hovered until the
+            forced step end and the robot fell at 2 m/s, measured) [m/s].
         gait_bands: Gait used per band of estimated incline (the paper's three by default).
+        nearest_incline: Use the stored incline nearest the estimate (band edges halfway
+            between the library's inclines) instead of ``gait_bands``: the 4° gait on a 4°
+            treadmill, where the paper's bands would walk it on the flat gait.
         heading_gain: Gain of the heading correction on the hip-yaw targets (0: off) [-].
         start_speed_mps: Speed used to choose among gaits of one incline before the first
             command arrives; afterwards the gait nearest the commanded speed is used (e.g. the
@@ -84,16 +98,34 @@ class WalkingConfig:
             foothold only).
         speed_ladder_step_mps: Where an incline has gaits at several speeds (e.g. marching
             and 0.5 m/s), gaits interpolated by ``gait_at`` every this much speed are prebuilt
-            and the controller moves at most one rung per step towards the command (0: off,
-            switch between the stored gaits) [m/s].
+            and the controller moves at most ``speed_ladder_max_rungs`` rungs per step towards
+            the command (0: off, switch between the stored gaits) [m/s].
+        speed_ladder_max_rungs: Most rungs of the speed ladder moved in one step (a belt
+            ramping 0 → 2 m/s in 4 s gains ~0.19 m/s per 0.37 s step; one 0.1 m/s rung per
+            step lagged it until the robot fell, measured) [-].
         interpolate: Use ``GaitLibrary.gait_at`` at the estimated incline (gaits prebuilt every
             ``interpolation_step_deg`` at load) instead of the bands.
         interpolation_step_deg: Spacing of the prebuilt interpolated gaits [deg].
-        incline_filter_s: Time constant of the incline estimate's low-pass filter [s].
+        incline_filter_s: Time constant of the incline estimate's low-pass filter [s]; it only
+            runs while the stance sole is flat (~35 % of the time at 1.5 m/s), so its lag is
+            ~3× this (at 0.4 s it lagged a 1.7°/s tilt by 2–3°, measured).
+        speed_integral_gain: Per step, the commanded speed the controller aims for grows by
+            this fraction of the step's mean (command − CoM speed relative to the stance
+            foot): the gaits walk 3–5 % slower in MuJoCo than designed and the robot drifted
+            1.7 m back on a 1.5 m/s belt in 30 s (measured). Steps during which the command
+            changed by more than 0.05 m/s do not count (integrating the lag behind a belt
+            ramp wound it up to +0.23 m/s and the robot overran 2 m/s, measured) (0: off) [-].
+        max_speed_bias_mps: Bound on that correction [m/s].
+        speed_integral_window_mps: Steps whose mean speed error exceeds this are transients
+            (a surface change, a push) and are not integrated [m/s].
+        speed_ladder_window_mps: The ladder's gait is the one nearest the command but at most
+            this far from the last step's measured mean speed [m/s].
         lateral_placement: Move swing_foot_y to the foot-placement table's foothold.
         sagittal_placement_gain: Gain on the ALIP one-step foothold correction of
             swing_foot_x (0 disables the sagittal placement) [-].
-        max_sagittal_offset_m: Bound on the sagittal foothold correction [m].
+        max_sagittal_offset_m: Bound on the sagittal foothold correction [m] (stepping onto a
+            0.5 m/s walkway needs one step 0.41–0.45 m short: at 0.25 the robot fell
+            backwards, measured).
         lateral_foothold_range_m: Allowed |swing_foot_y| at touchdown (min, max) [m].
         placement_freeze_phase: Footholds are held from this phase on [-].
         placement_filter_s: Time constant of the footholds' low-pass filter [s].
@@ -135,18 +167,27 @@ class WalkingConfig:
     touchdown_min_phase: float = 0.6
     touchdown_height_m: float = 0.01
     touchdown_spring_rad: float = 0.03
+    touchdown_load_spring_rad: float = 0.03
+    touchdown_stalled_height_m: float = 0.05
     max_phase: float = 1.15
+    late_descent_mps: float = 0.3
     gait_bands: tuple[GaitBand, ...] = field(default_factory=_paper_bands)
+    nearest_incline: bool = False
     start_speed_mps: float = 0.5
     heading_gain: float = 1.0
     select_by_speed: bool = True
     speed_ladder_step_mps: float = 0.1
+    speed_ladder_max_rungs: int = 3
     interpolate: bool = False
     interpolation_step_deg: float = 1.0
-    incline_filter_s: float = 0.4
+    incline_filter_s: float = 0.15
+    speed_integral_gain: float = 0.3
+    max_speed_bias_mps: float = 0.3
+    speed_integral_window_mps: float = 0.15
+    speed_ladder_window_mps: float = 0.25
     lateral_placement: bool = True
     sagittal_placement_gain: float = 1.0
-    max_sagittal_offset_m: float = 0.25
+    max_sagittal_offset_m: float = 0.45
     lateral_foothold_range_m: tuple[float, float] = (0.08, 0.45)
     placement_freeze_phase: float = 0.8
     placement_filter_s: float = 0.02
@@ -194,7 +235,15 @@ class WalkingConfig:
             raise ConfigError("touchdown_min_phase", self.touchdown_min_phase, "[0, 1)")
         if not 1.0 <= self.max_phase <= 2.0:
             raise ConfigError("max_phase", self.max_phase, "[1, 2]")
-        for name in ("touchdown_height_m", "touchdown_spring_rad", "incline_filter_s"):
+        if not (math.isfinite(self.late_descent_mps) and 0 <= self.late_descent_mps <= 2):
+            raise ConfigError("late_descent_mps", self.late_descent_mps, "[0, 2] m/s")
+        for name in (
+            "touchdown_height_m",
+            "touchdown_spring_rad",
+            "touchdown_load_spring_rad",
+            "touchdown_stalled_height_m",
+            "incline_filter_s",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ConfigError(name, value, "a finite number > 0")
@@ -207,11 +256,23 @@ class WalkingConfig:
             raise ConfigError("interpolation_step_deg", self.interpolation_step_deg, "> 0 deg")
         if not (math.isfinite(self.sagittal_placement_gain) and self.sagittal_placement_gain >= 0):
             raise ConfigError("sagittal_placement_gain", self.sagittal_placement_gain, ">= 0")
+        if not (math.isfinite(self.speed_integral_gain) and 0 <= self.speed_integral_gain <= 1):
+            raise ConfigError("speed_integral_gain", self.speed_integral_gain, "[0, 1]")
+        if not (math.isfinite(self.max_speed_bias_mps) and self.max_speed_bias_mps >= 0):
+            raise ConfigError("max_speed_bias_mps", self.max_speed_bias_mps, ">= 0 m/s")
+        for name in ("speed_integral_window_mps", "speed_ladder_window_mps"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ConfigError(name, value, "a finite number > 0 m/s")
         if not (math.isfinite(self.max_sagittal_offset_m) and self.max_sagittal_offset_m >= 0):
             raise ConfigError("max_sagittal_offset_m", self.max_sagittal_offset_m, ">= 0 m")
         low, high = self.lateral_foothold_range_m
         if not 0.0 <= low < high:
             raise ConfigError("lateral_foothold_range_m", (low, high), "0 <= min < max [m]")
+        if not (isinstance(self.speed_ladder_max_rungs, int) and self.speed_ladder_max_rungs >= 1):
+            raise ConfigError(
+                "speed_ladder_max_rungs", self.speed_ladder_max_rungs, "an integer >= 1"
+            )
         if not (isinstance(self.mpc_period_ticks, int) and 1 <= self.mpc_period_ticks <= 100):
             raise ConfigError("mpc_period_ticks", self.mpc_period_ticks, "an integer in [1, 100]")
         if not (math.isfinite(self.stance_toe_ramp_s) and 0 <= self.stance_toe_ramp_s < 1):

@@ -35,7 +35,7 @@ __all__ = ["FootholdPlanner", "smoothstep"]
 
 GRAVITY_MPS2 = 9.80665
 DT_S = 0.0005  # the control period the filters are tuned for
-_X, _Y = 5, 6  # swing foot output rows
+_X, _Y, _Z = 5, 6, 7  # swing foot output rows
 
 
 def smoothstep(s: float) -> tuple[float, float, float]:
@@ -69,6 +69,7 @@ class FootholdPlanner:
         targets: tuple[np.ndarray, np.ndarray, np.ndarray],
         status: ControllerStatus,
         nominal: NominalSample | None = None,
+        slope: float = 0.0,
     ) -> None:
         """Update the offsets and add them to the targets ``(y_d, ẏ_d, ÿ_d)`` in place.
 
@@ -82,6 +83,10 @@ class FootholdPlanner:
             targets: Output targets and their first and second time derivatives.
             status: Where the footholds are reported.
             nominal: ``domain.nominal(s)`` if the caller has it already.
+            slope: tan of the estimated incline: the sagittal offset also moves the
+                swing_foot_z target by offset × slope, so the foot still lands on the slope
+                (a 0.25 m shorter step on 8° left the target 3.4 cm above the ground and the
+                touchdown was missed, measured).
         """
         cfg = self.config
         yd, dyd, ddyd = targets
@@ -115,9 +120,10 @@ class FootholdPlanner:
                 offset = min(max(offset, -bound), bound) if math.isfinite(offset) else 0.0
                 self.offset_x_m += a * (offset - self.offset_x_m)
             status.sagittal_offset_m = self.offset_x_m
-            yd[_X] += self.offset_x_m * w
-            dyd[_X] += self.offset_x_m * dw / T
-            ddyd[_X] += self.offset_x_m * ddw / T**2
+            for row, scale in ((_X, 1.0), (_Z, slope)):
+                yd[row] += scale * self.offset_x_m * w
+                dyd[row] += scale * self.offset_x_m * dw / T
+                ddyd[row] += scale * self.offset_x_m * ddw / T**2
 
 
 def sagittal_offset(

@@ -30,6 +30,7 @@ class ControllerStatus:
         alip_state: Last measured (θ_sag [rad], L_sag, θ_lat [rad], L_lat [kg·m²/s]).
         alip_nominal: The gait's nominal values of the same at the current phase.
         heading_error_rad: Pelvis yaw minus the start heading [rad].
+        speed_bias_mps: Integral correction added to the commanded speed [m/s].
         fallbacks: Counts by kind: ``invalid_state``, ``tick_error``, ``mpc``, ``forced_step``,
             ``gait_missing``, ``placement``.
         last_fault: Description of the last fault, or ``None``.
@@ -49,6 +50,7 @@ class ControllerStatus:
     alip_state: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     alip_nominal: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     heading_error_rad: float = 0.0
+    speed_bias_mps: float = 0.0
     fallbacks: dict[str, int] = field(default_factory=dict)
     last_fault: str | None = None
 

@@ -23,6 +23,7 @@ in :attr:`WalkingController.status`.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -31,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from gaitlib.control.config import Tracking, WalkingConfig
+from gaitlib.control.config import GaitBand, Tracking, WalkingConfig
 from gaitlib.control.double_support import DoubleSupportDynamics
 from gaitlib.control.gaits import (
     ControlDomain,
@@ -142,7 +143,16 @@ class WalkingController:
         self._joint_kd = np.tile(self.config.joint_kd_Nms_per_rad, 2)
         self._kp = np.array(self.config.kp_per_s2)
         self._kd = np.array(self.config.kd_per_s)
+        self._incline = 0.0
+        self._bands = self.config.gait_bands
+        if self.config.nearest_incline:
+            stored = sorted({g.incline_deg for g in self.gaits.values()})
+            edges = [-90.0] + [(a + b) / 2 for a, b in itertools.pairwise(stored)]
+            self._bands = tuple(GaitBand(e, i) for e, i in zip(edges, stored, strict=True))
         self._command_mps: float | None = None
+        self._speed_bias_mps = 0.0
+        self._last_step_speed_mps: float | None = None
+        self._step_speed = [0.0, 0, 0.0]  # sums of CoM speed and command over the step, ticks
         self._footholds = FootholdPlanner(self.config)
         self.status = ControllerStatus()
         self.start_gait = self._nearest_gait(0.0)
@@ -238,6 +248,8 @@ class WalkingController:
                 out = self._outputs(*mapped, "right")
             except Exception:  # reset keeps going with the nominal start
                 out = None
+        self._speed_bias_mps = 0.0
+        self._last_step_speed_mps = None
         self._reset_step(self.start_gait, "right", float(state.time_s), out)
         self._incline = 0.0
         self._launch = None
@@ -296,6 +308,9 @@ class WalkingController:
     def _tick(self, q: np.ndarray, v: np.ndarray, t: float) -> np.ndarray:
         st, cfg = self.status, self.config
         swing = "left" if self._stance == "right" else "right"
+        # The swing knee spring as measured (the touchdown test reads its load), before the
+        # swing leg is made rigid.
+        self._swing_spring_rad = float(q[self._shin_q[swing]])
         self._rigid(q, v, ("left", "right") if cfg.rigid_stance_springs else (swing,))
         if self._launch is not None:
             plan = self._launch
@@ -320,7 +335,7 @@ class WalkingController:
         out = self._outputs(q, v, self._stance)
         T = self._gait.step_duration_s
         s = (t - self._t0) / T
-        if s >= cfg.touchdown_min_phase and self._touched_down(q, out, s):
+        if s >= cfg.touchdown_min_phase and self._touched_down(out, s):
             self._begin_next_step(q, v, t, forced=s >= cfg.max_phase)
             out = self._outputs(q, v, self._stance)
             s = 0.0
@@ -335,10 +350,13 @@ class WalkingController:
         yd = powers @ basis
         dyd = powers[:, 1:] @ [k * basis[k - 1] for k in range(1, n)] / T
         ddyd = powers[:, 2:] @ [k * (k - 1) * basis[k - 2] for k in range(2, n)] / T**2
-        if s >= 1.0:
+        if s >= 1.0:  # late: hold the targets, but keep the swing foot going down
             dyd, ddyd = dyd * 0.0, ddyd * 0.0
+            yd[_Z] -= cfg.late_descent_mps * (s - 1.0) * T
+            dyd[_Z] = -cfg.late_descent_mps
         nominal = domain.nominal(sc)
-        dv = 0.0 if self._command_mps is None else self._command_mps - self._gait.speed_mps
+        target = self._target_mps()
+        dv = 0.0 if target is None else target - self._gait.speed_mps
         self._heading_correction(q, sc, yd, nominal.pelvis_yaw_rad)
         reduced = self._reduced_state(
             q, v, out.stance_point_world_m, out.stance_point_velocity_world_mps
@@ -356,7 +374,10 @@ class WalkingController:
             nominal.L_lateral,
         )
         y_end = float(self._alpha[_Y, -1])
-        self._footholds.apply(domain, reduced, sc, T, y_end, dv, (yd, dyd, ddyd), st, nominal)
+        slope = math.tan(math.radians(st.incline_estimate_deg))
+        self._footholds.apply(
+            domain, reduced, sc, T, y_end, dv, (yd, dyd, ddyd), st, nominal, slope
+        )
 
         e = out.y - yd
         de = out.dy - dyd
@@ -368,7 +389,9 @@ class WalkingController:
         tau_toe = float(tau_nominal[toe])
         if cfg.use_mpc:
             self._mpc_countdown -= 1
-            if self._mpc_countdown <= 0:  # the paper's MPC also ran slower than the loop
+            # Past s = 1 (waiting for a late touchdown) the step has no time left to plan
+            # over: the last correction is held.
+            if self._mpc_countdown <= 0 and sc < 1.0:  # the paper's MPC ran slower too
                 self._mpc_countdown = cfg.mpc_period_ticks
                 theta, L = reduced.sagittal.theta_rad, reduced.sagittal.L
                 # The MPC drives L to the gait's end value; for a commanded speed other than the
@@ -404,14 +427,37 @@ class WalkingController:
 
     def _speed_beyond_library(self) -> float:
         """Commanded speed minus the nearest speed the library has at the current incline."""
-        if self._command_mps is None:
+        target = self._target_mps()
+        if target is None:
             return 0.0
         speeds = [
             g.speed_mps for g in self.gaits.values() if g.incline_deg == self._gait.incline_deg
         ]
         if not speeds:
             speeds = [self._gait.speed_mps]
-        return self._command_mps - min(max(self._command_mps, min(speeds)), max(speeds))
+        return target - min(max(target, min(speeds)), max(speeds))
+
+    def _target_mps(self) -> float | None:
+        """The speed aimed for: the command plus the integral correction [m/s]."""
+        if self._command_mps is None:
+            return None
+        return self._command_mps + self._speed_bias_mps
+
+    def _update_speed_bias(self) -> None:
+        """Integrate the ended step's mean command − mean speed (``speed_integral_gain``)."""
+        speed_sum, ticks, command_sum = self._step_speed
+        cfg = self.config
+        if ticks == 0 or self._command_mps is None:
+            return
+        error = (command_sum - speed_sum) / ticks
+        if abs(error) > cfg.speed_integral_window_mps:  # a transient, not a model bias
+            return
+        if abs(self._command_mps - self._step_start_command_mps) > 0.05:
+            return  # a ramp: lagging it is not a model bias (wound up, it overshot 2 m/s)
+        bound = cfg.max_speed_bias_mps
+        bias = self._speed_bias_mps + cfg.speed_integral_gain * error
+        self._speed_bias_mps = min(max(bias, -bound), bound)
+        self.status.speed_bias_mps = self._speed_bias_mps
 
     def _heading_correction(self, q: np.ndarray, s: float, yd: np.ndarray, sway: float) -> None:
         """Turn the pelvis back to the start heading (plus the gait's own yaw sway ``sway``)
@@ -453,6 +499,10 @@ class WalkingController:
         m = self._mass
         c = data.com[0]
         vc = momentum.linear / m - contact_velocity
+        if self._command_mps is not None:
+            self._step_speed[0] += float(vc[0])
+            self._step_speed[1] += 1
+            self._step_speed[2] += self._command_mps
         rho = c - contact
         k = momentum.angular
         # L about the contact = k_G + rho × m v_c
@@ -466,20 +516,32 @@ class WalkingController:
             _Plane(math.atan2(rho_l, rho[2]), -L_f, math.hypot(rho_l, rho[2])),
         )
 
-    def _touched_down(self, q: np.ndarray, out: OutputState, s: float) -> bool:
-        """Swing sole at the ground (its lower point within ``touchdown_height_m`` of the
-        stance sole's lower point, plus the incline's rise over the step) and descending or
-        its knee spring loaded. The lower sole points, not the contact frames, because the
-        stance foot often rolls onto its toe late in the step, lifting its contact frame."""
+    def _touched_down(self, out: OutputState, s: float) -> bool:
+        """The swing knee spring loaded beyond ``touchdown_load_spring_rad``, or the swing
+        sole at the ground (its lower point within ``touchdown_height_m`` of the stance sole's
+        lower point, plus the incline's rise over the step) and descending or its spring
+        loaded beyond ``touchdown_spring_rad``. The lower sole points, not the contact frames,
+        because the stance foot often rolls onto its toe late in the step, lifting its contact
+        frame. The load test alone catches a touchdown the geometry misses: 1° of lag in the
+        incline estimate moves the expected ground 1 cm at a 0.6 m step (measured: missed
+        touchdowns, forced step ends and a fall on a tilting treadmill)."""
         cfg = self.config
         if s >= cfg.max_phase:
             return True
-        swing = "left" if self._stance == "right" else "right"
+        spring = abs(self._swing_spring_rad)
+        if spring > cfg.touchdown_load_spring_rad:
+            return True
         rise = out.y[_X] * math.tan(math.radians(self.status.incline_estimate_deg))
         height = out.swing_sole_low_m - out.stance_sole_low_m - rise
-        if height >= cfg.touchdown_height_m:
-            return False
-        return out.dy[_Z] < 0.0 or abs(q[self._shin_q[swing]]) > cfg.touchdown_spring_rad
+        if height < cfg.touchdown_height_m and (
+            out.dy[_Z] < 0.0 or spring > cfg.touchdown_spring_rad
+        ):
+            return True
+        # Late and stalled: past s = 1 the target descends at late_descent_mps; a foot that
+        # no longer descends within reach of the ground is standing on it (measured: on a
+        # tilting treadmill the foot stood still 1.2 cm "above" the lagging incline's ground).
+        late = s >= 1.0 + 0.01 / max(self._gait.step_duration_s, 1e-3)
+        return late and out.dy[_Z] > -0.1 and height < cfg.touchdown_stalled_height_m
 
     def _update_incline(self, out: OutputState, v: np.ndarray, s: float) -> None:
         """Low-pass the stance sole's pitch while the foot is flat (mid-stance, not rotating)."""
@@ -499,19 +561,35 @@ class WalkingController:
         if self._interpolated:
             key = min(self._interpolated, key=lambda k: abs(k - incline))
             return self._interpolated[key]
-        band = self.config.gait_bands[0]
-        for candidate in self.config.gait_bands:
+        bands = self._bands
+        band = bands[0]
+        for candidate in bands:
             if incline >= candidate.from_incline_deg:
                 band = candidate
-        speed = self._command_mps if self.config.select_by_speed else None
+        speed = self._target_mps() if self.config.select_by_speed else None
+        measured = self._last_step_speed_mps
+        window = self.config.speed_ladder_window_mps
+        if speed is not None and measured is not None:
+            # The orbit nearest the robot's state, not the command: a robot 0.5 m/s slower
+            # than commanded (just onto a walkway) that takes the commanded gait's longer step
+            # brakes itself further and fell backwards (measured). Placement and MPC steer the
+            # rest of the way.
+            speed = min(max(speed, measured - window), measured + window)
         gait = self._nearest_gait(band.gait_incline_deg, speed)
         ladder = self._speed_ladders.get(gait.incline_deg)
         if ladder is not None and speed is not None:
-            # One rung per step at most: speed changes become gradual gait changes.
+            # A few rungs per step at most: speed changes become gradual gait changes.
             target = min(range(len(ladder)), key=lambda i: abs(ladder[i].speed_mps - speed))
             current = next((i for i, g in enumerate(ladder) if g is self._gait), None)
             if current is not None:
-                target = current + max(-1, min(1, target - current))
+                most = self.config.speed_ladder_max_rungs
+                target = current + max(-most, min(most, target - current))
+                # Hysteresis: a target between two rungs flipped the gait every step.
+                if (
+                    abs(ladder[current].speed_mps - speed)
+                    < 0.75 * self.config.speed_ladder_step_mps
+                ):
+                    target = current
             gait = ladder[target]
         if abs(gait.incline_deg - band.gait_incline_deg) > 0.5:
             self.status.count(
@@ -525,6 +603,10 @@ class WalkingController:
         if forced:
             st.count("forced_step", "no touchdown detected by the end of the step")
         st.steps += 1
+        speed_sum, ticks, _ = self._step_speed
+        self._last_step_speed_mps = speed_sum / ticks if ticks else None
+        if not forced:
+            self._update_speed_bias()
         stance = "left" if self._stance == "right" else "right"
         out = self._outputs(q, v, stance)
         self._reset_step(self._select_gait(), stance, t, out)
@@ -551,6 +633,8 @@ class WalkingController:
             alpha[:, 1] = out.y + out.dy * gait.step_duration_s / M
         self._alpha = alpha
         self._footholds.reset()
+        self._step_speed = [0.0, 0, 0.0]
+        self._step_start_command_mps = self._command_mps or 0.0
         self._mpc_countdown = 0
         self._mpc_correction = 0.0
         self._powers = alpha @ bernstein_to_power(alpha.shape[1] - 1)

@@ -1,0 +1,160 @@
+"""Step-level decisions of the walking controller: touchdown, speed correction, gait choice.
+
+Uses the structurally complete standing test gait of ``test_control`` (not a walking gait), so
+each decision is checked on its own, without a simulation.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from test_control import _one, standing_gait
+
+from gaitlib.control.config import WalkingConfig
+from gaitlib.control.walking import WalkingController
+from gaitlib.errors import ConfigError
+from gaitlib.library import write_library
+from gaitlib.model.cassie import load_cassie
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_cassie()
+
+
+@pytest.fixture(scope="module")
+def controller(robot, tmp_path_factory):
+    path = tmp_path_factory.mktemp("stepping") / "standing.h5"
+    write_library(path, *_one(standing_gait(robot)))
+    return WalkingController(path, robot=robot)
+
+
+def _outputs(height_m: float, swing_z_rate_mps: float, swing_x_m: float = 0.5):
+    y = np.zeros(9)
+    y[5] = swing_x_m
+    dy = np.zeros(9)
+    dy[7] = swing_z_rate_mps
+    return SimpleNamespace(y=y, dy=dy, swing_sole_low_m=height_m, stance_sole_low_m=0.0)
+
+
+def test_a_loaded_swing_knee_spring_is_a_touchdown_whatever_the_foot_height_says(controller):
+    """The load test: 3 cm of swing-foot 'height' (a lagging incline estimate) does not hide a
+    touchdown once the knee spring carries load; an unloaded spring there is no touchdown."""
+    controller._swing_spring_rad = -0.05
+    assert controller._touched_down(_outputs(0.03, 0.0), 0.8)
+    controller._swing_spring_rad = -0.002
+    assert not controller._touched_down(_outputs(0.03, -0.3), 0.8)
+
+
+def test_a_swing_foot_at_the_ground_and_descending_is_a_touchdown(controller):
+    controller._swing_spring_rad = 0.0
+    assert controller._touched_down(_outputs(0.005, -0.2), 0.9)
+    assert not controller._touched_down(_outputs(0.005, +0.2), 0.9)  # rising: not yet
+
+
+def test_a_late_swing_foot_that_stopped_near_the_ground_is_a_touchdown(controller):
+    """Past s = 1 the height target keeps descending; a foot within reach of the ground that
+    no longer descends stands on it. Before s = 1, or far above the ground, or still
+    descending, it is not a touchdown."""
+    controller._swing_spring_rad = 0.0
+    assert controller._touched_down(_outputs(0.03, 0.0), 1.05)
+    assert not controller._touched_down(_outputs(0.03, 0.0), 0.95)
+    assert not controller._touched_down(_outputs(0.2, 0.0), 1.05)
+    assert not controller._touched_down(_outputs(0.03, -0.3), 1.05)
+    assert controller._touched_down(_outputs(0.2, 0.0), controller.config.max_phase)
+
+
+def test_the_speed_correction_integrates_the_step_mean_error_within_its_bound(controller):
+    """Each step adds gain × (mean command − mean speed); it stops at max_speed_bias_mps; a
+    step whose error exceeds the window (a transient) or during which the command ramped is
+    not integrated."""
+    cfg = controller.config
+    controller._speed_bias_mps = 0.0
+    controller._command_mps = 1.0
+    controller._step_start_command_mps = 1.0
+    ticks = 800
+    controller._step_speed = [0.9 * ticks, ticks, 1.0 * ticks]
+    controller._update_speed_bias()
+    assert controller._speed_bias_mps == pytest.approx(cfg.speed_integral_gain * 0.1)
+    assert controller._target_mps() == pytest.approx(1.0 + cfg.speed_integral_gain * 0.1)
+    for _ in range(50):
+        controller._update_speed_bias()
+    assert controller._speed_bias_mps == pytest.approx(cfg.max_speed_bias_mps)
+    before = controller._speed_bias_mps
+    controller._step_speed = [0.0, ticks, 1.0 * ticks]  # 1 m/s behind: a transient
+    controller._update_speed_bias()
+    assert controller._speed_bias_mps == before
+    controller._speed_bias_mps = 0.0
+    controller._step_start_command_mps = 0.8  # the command ramped during the step
+    controller._step_speed = [0.85 * ticks, ticks, 0.9 * ticks]
+    controller._update_speed_bias()
+    assert controller._speed_bias_mps == 0.0  # lagging a ramp does not wind it up
+    controller._command_mps = None
+
+
+def _two_gait_library(robot, path, a: dict, b: dict):
+    info, gait = standing_gait(robot)
+    gaits = [
+        dataclasses.replace(gait, gait_id=f"g{i}", **changes) for i, changes in enumerate((a, b))
+    ]
+    write_library(path, info, gaits)
+    return path
+
+
+def test_nearest_incline_bands_sit_halfway_between_the_stored_inclines(robot, tmp_path):
+    path = _two_gait_library(robot, tmp_path / "two.h5", {"incline_deg": 0.0}, {"incline_deg": 8.0})
+    c = WalkingController(path, robot=robot, config=WalkingConfig(nearest_incline=True))
+    assert [(b.from_incline_deg, b.gait_incline_deg) for b in c._bands] == [
+        (-90.0, 0.0),
+        (4.0, 8.0),
+    ]
+    c._incline = 3.9
+    assert c._select_gait().incline_deg == 0.0
+    c._incline = 4.1
+    assert c._select_gait().incline_deg == 8.0
+    paper = WalkingController(path, robot=robot)  # the paper's bands: the flat gait up to 7.5°
+    paper._incline = 6.0
+    assert paper._select_gait().incline_deg == 0.0
+
+
+def test_the_speed_ladder_follows_the_command_but_stays_near_the_measured_speed(robot, tmp_path):
+    """Ladder rungs every 0.1 m/s between a 0 and a 1 m/s gait: at most speed_ladder_max_rungs
+    per step, and never more than speed_ladder_window_mps above the last step's mean speed."""
+    path = _two_gait_library(robot, tmp_path / "speeds.h5", {"speed_mps": 0.0}, {"speed_mps": 1.0})
+    c = WalkingController(path, robot=robot)
+    ladder = c._speed_ladders[0.0]
+    assert [round(g.speed_mps, 2) for g in ladder] == [round(0.1 * k, 2) for k in range(11)]
+    c._gait = ladder[0]
+    c._command_mps = 1.0
+    c._last_step_speed_mps = None
+    chosen = c._select_gait()
+    assert chosen.speed_mps == pytest.approx(0.1 * c.config.speed_ladder_max_rungs)
+    c._gait = ladder[5]
+    c._last_step_speed_mps = 0.1  # far behind the command: the gait near the state
+    chosen = c._select_gait()
+    half_rung = 0.5 * c.config.speed_ladder_step_mps
+    assert chosen.speed_mps <= 0.1 + c.config.speed_ladder_window_mps + half_rung + 1e-9
+    c._gait = chosen
+    c._last_step_speed_mps = None
+    c._command_mps = chosen.speed_mps + 0.05  # between two rungs: no switch (hysteresis)
+    assert c._select_gait() is chosen
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("speed_ladder_max_rungs", 0),
+        ("speed_integral_gain", 1.5),
+        ("max_speed_bias_mps", -0.1),
+        ("speed_ladder_window_mps", 0.0),
+        ("late_descent_mps", -1.0),
+        ("touchdown_load_spring_rad", 0.0),
+        ("touchdown_stalled_height_m", float("nan")),
+    ],
+)
+def test_bad_stepping_settings_are_refused_naming_the_field(field, value):
+    with pytest.raises(ConfigError, match=field):
+        WalkingConfig(**{field: value})
