@@ -240,12 +240,17 @@ def _cmd_edit(args: argparse.Namespace) -> int:
 def _cmd_experiments(args: argparse.Namespace) -> int:
     from gaitlib.sim.experiments import run_experiments
 
+    if args.workers < 1:
+        print("gaitlib experiments: error: --workers must be >= 1", file=sys.stderr)
+        return EXIT_USAGE
+
     rows = run_experiments(
         args.out,
         args.library,
         names=tuple(args.only) if args.only else None,
         seed=args.seed,
         pushes=args.pushes,
+        workers=args.workers,
     )
     print(f"{sum(r.passed for r in rows)} of {len(rows)} pass; summary in {args.out}/summary.md")
     return EXIT_OK if all(r.passed for r in rows) else EXIT_FAILURE
@@ -332,7 +337,10 @@ def build_parser() -> argparse.ArgumentParser:
     sim.set_defaults(func=_cmd_simulate)
 
     exp = sub.add_parser("experiments", help="the paper's scenarios with the walking controller")
-    exp.add_argument("--library", default="library/paper.h5", help="gait library")
+    exp.add_argument("--library", default="library/walking.h5", help="gait library")
+    exp.add_argument(
+        "--workers", type=int, default=1, help="scenarios simulated at once (default 1)"
+    )
     exp.add_argument("--out", default="docs/results", help="output folder (default docs/results)")
     exp.add_argument("--only", nargs="+", help="scenario names to run (default: all)")
     exp.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")

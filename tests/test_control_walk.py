@@ -1,8 +1,8 @@
-"""The walking controller on the full MuJoCo Cassie (flat ground).
+"""The walking controller on the full MuJoCo Cassie: the CI walks (flat ground, 15° incline).
 
-Needs an optimized gait library (``library/*.h5``; skipped without one). The controller does not
-yet walk indefinitely on the shipped gaits (docs/controller.md, "Status"), so these tests check
-what it does reliably: the double-support weight shift and the first steps, and its reporting.
+Needs the shipped gait library ``library/walking.h5`` (skipped without one). These are the
+short walks the experiments table's long runs stand on: the weight shift and the first step, a
+flat walk at the gait speed, and a treadmill tilting to 15° under the robot.
 """
 
 from __future__ import annotations
@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-LIBRARIES = sorted((ROOT / "library").glob("*.h5"))
+WALKING = ROOT / "library" / "walking.h5"
+LIBRARIES = [WALKING] if WALKING.exists() else sorted((ROOT / "library").glob("*.h5"))
 
 SCENARIO = """
 schema_version = 1
@@ -94,3 +95,43 @@ def test_walks_flat_ground_at_the_gait_speed_without_falling(tmp_path):
     assert max(headings) < 0.3  # the gait itself sways ±0.2 rad; no drift
     assert metrics["max_stance_ankle_torque_Nm"] <= 23.0 + 1e-6
     assert controller.status.fallbacks.get("tick_error", 0) == 0
+
+
+INCLINE_15 = """
+schema_version = 1
+name = "test-walk-incline-15deg"
+duration_s = 24.0
+[robot]
+speed_profile = [[0, 0], [2, 0], [3, 0.5], [24, 0.5]]
+[[surfaces]]
+name = "treadmill"
+kind = "treadmill"
+start_x_m = -2.0
+length_m = 4.0
+width_m = 1.5
+pivot = "center"
+speed_profile = [[0, 0], [2, 0], [3, 0.5], [24, 0.5]]
+incline_profile = [[0, 0], [4, 0], [19, 15], [24, 15]]
+"""
+
+
+@pytest.mark.skipif(not LIBRARIES, reason="no optimized gait library in library/")
+def test_walks_a_treadmill_tilting_to_15_degrees_on_the_gait_for_the_estimated_slope(tmp_path):
+    """0.5 m/s on a belt tilting 0 → 15° at 1°/s, then 5 s at 15°: no fall, the robot stays on
+    the belt, the incline estimate (from the stance foot, no terrain input) ends within 2° of
+    15° and the controller walks the 15° gait; stance ankle torque within ±23 N·m."""
+    from gaitlib.control import WalkingConfig
+    from gaitlib.control.walking import WalkingController
+    from gaitlib.sim.runner import run_scenario
+    from gaitlib.sim.scenario import load_scenario
+
+    controller = WalkingController(LIBRARIES[0], config=WalkingConfig(nearest_incline=True))
+    path = tmp_path / "incline.toml"
+    path.write_text(INCLINE_15, encoding="utf-8")
+    metrics = run_scenario(load_scenario(path), controller, tmp_path / "out", plots=False)
+    assert not metrics["fell"], metrics["fall_reason"]
+    status = controller.status
+    assert abs(status.incline_estimate_deg - 15.0) < 2.0
+    assert controller._gait.incline_deg == 15.0
+    assert metrics["max_stance_ankle_torque_Nm"] <= 23.0 + 1e-6
+    assert status.fallbacks.get("tick_error", 0) == 0

@@ -33,7 +33,7 @@ def test_experiments_write_a_summary_row_per_scenario_with_its_verdict(tmp_path)
     assert [r.scenario for r in rows] == ["walkway_0.5mps"]
     assert rows[0].passed and not rows[0].fell
     summary = (tmp_path / "results" / "summary.md").read_text()
-    assert "| 5 moving walkway | walkway_0.5mps | pass |" in summary
+    assert "| 5 moving walkway | walkway_0.5mps | paper bands | pass |" in summary
     data = json.loads((tmp_path / "results" / "summary.json").read_text())
     assert data[0]["scenario"] == "walkway_0.5mps"
     assert (tmp_path / "results" / "walkway_0.5mps" / "metrics.json").is_file()

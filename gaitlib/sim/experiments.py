@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import json
 import os
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from gaitlib.sim.pushes import PushSweep, PushSweepConfig, largest_survived_push
-from gaitlib.sim.runner import ANKLE_TORQUE_BAND_NM, simulate
+from gaitlib.sim.runner import ANKLE_TORQUE_BAND_NM, run_scenario, simulate
 from gaitlib.sim.scenario import load_scenario
 
 # (group, scenario file stem) in the order of the paper's experiments.
@@ -49,6 +50,17 @@ PAPER_EXPERIMENTS: tuple[tuple[str, str], ...] = (
 )
 PUSH_SCENARIO = "robust_pushes"  # the base of the push sweep (group 6), not a table row
 
+# Walking-controller settings per experiment (WalkingConfig fields); the rest use the defaults.
+# The inclined treadmills and ground-to-treadmill runs walk on the library's gait for the
+# slope (the paper used its 4, 8, 15 and 20° gaits there); the continuous incline keeps the
+# paper's three bands (flat gait 0–7°, 8° gait 8–14°, 15° gait 15–20°), as the paper did.
+NEAREST_INCLINE = {"nearest_incline": True}
+CONTROLLER_OPTIONS: dict[str, dict[str, object]] = {
+    name: NEAREST_INCLINE
+    for group, name in PAPER_EXPERIMENTS
+    if group in ("2 inclined treadmill", "4 ground to treadmill")
+}
+
 
 def default_scenario_dir() -> Path:
     """``recipes/scenarios`` of the source checkout."""
@@ -68,6 +80,26 @@ class ExperimentRow:
     max_stance_ankle_torque_Nm: float
     mean_speed_error_mps: float | None
     real_time_factor: float | None
+    gait_selection: str = "paper bands"
+
+
+def _options(name: str) -> dict[str, object]:
+    return dict(CONTROLLER_OPTIONS.get(name, {}))
+
+
+def _selection(name: str) -> str:
+    return "nearest incline" if _options(name).get("nearest_incline") else "paper bands"
+
+
+def _run_one(job) -> dict:
+    """One scenario (a process-pool task): the named controller, with settings if any."""
+    path, library, controller, out_dir, seed, options = job
+    if options and controller == "walking" and library is not None:
+        from gaitlib.control import WalkingConfig, WalkingController
+
+        walking = WalkingController(library, config=WalkingConfig(**options))
+        return run_scenario(load_scenario(path), walking, out_dir, seed, library=library)
+    return simulate(path, library=library, controller=controller, out_dir=out_dir, seed=seed)
 
 
 def run_experiments(
@@ -80,6 +112,7 @@ def run_experiments(
     seed: int = 0,
     pushes: bool = False,
     push_config: PushSweepConfig | None = None,
+    workers: int = 1,
     log=print,
 ) -> list[ExperimentRow]:
     """Run the experiments and write ``summary.md`` and ``summary.json`` into ``out_dir``.
@@ -95,6 +128,7 @@ def run_experiments(
             defaults) and add its table to ``summary.md``.
         push_config: Settings of the push sweep (default
             :class:`~gaitlib.sim.pushes.PushSweepConfig`).
+        workers: Scenarios simulated at once, in separate processes (each uses one core).
         log: Progress printer.
 
     Raises:
@@ -104,15 +138,21 @@ def run_experiments(
     out_dir.mkdir(parents=True, exist_ok=True)
     folder = Path(scenario_dir) if scenario_dir is not None else default_scenario_dir()
     chosen = [(g, n) for g, n in PAPER_EXPERIMENTS if names is None or n in names]
+    jobs = [
+        (folder / f"{name}.toml", library, controller, out_dir / name, seed, _options(name))
+        for _, name in chosen
+    ]
+    if workers > 1 and len(jobs) > 1:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            results = pool.map(_run_one, jobs)
+            all_metrics = []
+            for i, ((_, name), metrics) in enumerate(zip(chosen, results, strict=True), 1):
+                log(f"[{i}/{len(chosen)}] {name}: simulated")
+                all_metrics.append(metrics)
+    else:
+        all_metrics = (_run_one(job) for job in jobs)
     rows = []
-    for i, (group, name) in enumerate(chosen, 1):
-        metrics = simulate(
-            folder / f"{name}.toml",
-            library=library,
-            controller=controller,
-            out_dir=out_dir / name,
-            seed=seed,
-        )
+    for i, ((group, name), metrics) in enumerate(zip(chosen, all_metrics, strict=True), 1):
         ankle = float(metrics["max_stance_ankle_torque_Nm"])
         row = ExperimentRow(
             group=group,
@@ -126,6 +166,7 @@ def run_experiments(
             max_stance_ankle_torque_Nm=ankle,
             mean_speed_error_mps=metrics["mean_speed_error_mps"],
             real_time_factor=metrics["real_time_factor"],
+            gait_selection=_selection(name),
         )
         rows.append(row)
         log(f"[{i}/{len(chosen)}] {name}: {'pass' if row.passed else 'FAIL'}")
@@ -190,15 +231,16 @@ def _write_summary(
         f"ankle torque within ±{ANKLE_TORQUE_BAND_NM:g} N·m. Regenerate with "
         "`gaitlib experiments` (`--pushes` adds the push sweep).",
         "",
-        "| group | scenario | result | fell at [s] | simulated / duration [s] | steps "
-        "| max stance ankle [N·m] | mean speed error [m/s] | ankle torques |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| group | scenario | gait choice | result | fell at [s] | simulated / duration [s] "
+        "| steps | max stance ankle [N·m] | mean speed error [m/s] | ankle torques |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
         fell = f"{r.fall_time_s:.1f}" if r.fall_time_s is not None else "—"
         err = f"{r.mean_speed_error_mps:.3f}" if r.mean_speed_error_mps is not None else "—"
         lines.append(
-            f"| {r.group} | {r.scenario} | {'pass' if r.passed else 'FAIL'} | {fell} "
+            f"| {r.group} | {r.scenario} | {r.gait_selection} | {'pass' if r.passed else 'FAIL'} "
+            f"| {fell} "
             f"| {r.simulated_s:.1f} / {r.duration_s:.0f} | {r.steps} "
             f"| {r.max_stance_ankle_torque_Nm:.1f} | {err} "
             f"| [plot]({r.scenario}/ankle_torque.png) |"
