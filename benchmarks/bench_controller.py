@@ -6,9 +6,14 @@ reports the median and p99 tick time, split into launch (double-support weight s
 walking ticks, plus the real-time factor of simulation + control. The paper's budget is the
 robot's 2 kHz loop: 500 µs per tick for everything.
 
+Each tick is also timed in thread CPU time (``time.thread_time``): on a shared machine the wall
+time's p99 is set by the scheduler (a tick preempted for a time slice takes ~4 ms), the CPU
+time's by the code. ``--parts`` also times the tick's parts (state map, output dynamics, torque
+solve, MPC, ...) by wrapping them, which adds ~0.5 µs per wrapped call.
+
 Usage::
 
-    python benchmarks/bench_controller.py [LIBRARY.h5] [--seconds 4]
+    python benchmarks/bench_controller.py [LIBRARY.h5] [--seconds 4] [--parts]
 
 The library defaults to the first ``library/*.h5`` of the repository. The last line printed is
 one JSON object (units in the keys).
@@ -20,10 +25,14 @@ import argparse
 import json
 import tempfile
 import time
+from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
+from gaitlib.alip.mpc import AnkleTorqueMPC
+from gaitlib.control.gaits import ControlDomain
+from gaitlib.control.output_dynamics import OutputDynamics
 from gaitlib.control.walking import WalkingController
 from gaitlib.sim.runner import run_scenario
 from gaitlib.sim.scenario import load_scenario
@@ -50,6 +59,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("library", nargs="?", type=Path, default=None)
     parser.add_argument("--seconds", type=float, default=4.0)
+    parser.add_argument("--parts", action="store_true", help="also time the tick's parts")
     args = parser.parse_args()
     library = args.library
     if library is None:
@@ -62,21 +72,28 @@ def main() -> None:
     controller = WalkingController(library)
     load_s = time.perf_counter() - t0
     speed = next(iter(controller.gaits.values())).speed_mps
-    launch, walking = [], []
+    launch, walking = ([], []), ([], [])  # (wall, CPU) times per tick
     step = controller.step
 
     def timed(state, t):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.thread_time()
         torques = step(state, t)
-        elapsed = time.perf_counter() - start
-        (launch if controller.status.mpc_status == "launch" else walking).append(elapsed)
+        elapsed, elapsed_cpu = time.perf_counter() - start, time.thread_time() - start_cpu
+        kind = launch if controller.status.mpc_status == "launch" else walking
+        kind[0].append(elapsed)
+        kind[1].append(elapsed_cpu)
         return torques
 
     controller.step = timed
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "flat.toml"
-        path.write_text(SCENARIO.format(seconds=args.seconds, speed=speed), encoding="utf-8")
-        metrics = run_scenario(load_scenario(path), controller, Path(tmp) / "out", plots=False)
+    parts = time_parts(controller) if args.parts else None
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "flat.toml"
+            path.write_text(SCENARIO.format(seconds=args.seconds, speed=speed), encoding="utf-8")
+            metrics = run_scenario(load_scenario(path), controller, Path(tmp) / "out", plots=False)
+    finally:
+        if parts is not None:
+            parts.restore()
 
     def stats(samples: list[float]) -> tuple[float, float]:
         if not samples:
@@ -84,9 +101,12 @@ def main() -> None:
         us = np.array(samples) * 1e6
         return float(np.median(us)), float(np.percentile(us, 99))
 
-    launch_med, launch_p99 = stats(launch)
-    walk_med, walk_p99 = stats(walking)
-    all_med, all_p99 = stats(launch + walking)
+    every = (launch[0] + walking[0], launch[1] + walking[1])
+    launch_med, _ = stats(launch[0])
+    walk_med, walk_p99 = stats(walking[0])
+    all_med, all_p99 = stats(every[0])
+    walk_cpu_med, walk_cpu_p99 = stats(walking[1])
+    cpu_med, cpu_p99 = stats(every[1])
     print(f"library: {library}  (controller built in {load_s:.2f} s)")
     print(
         f"simulated {metrics['simulated_s']:.2f} s of {args.seconds:.2f} s; "
@@ -94,13 +114,21 @@ def main() -> None:
         f"steps: {controller.status.steps}; fallbacks: {controller.status.fallbacks}"
     )
     print()
-    print(f"{'ticks':<22}{'count':>8}{'median [µs]':>14}{'p99 [µs]':>12}")
-    for name, samples, med, p99 in (
-        ("launch (double sup.)", launch, launch_med, launch_p99),
-        ("walking", walking, walk_med, walk_p99),
-        ("all", launch + walking, all_med, all_p99),
+    print(f"{'':<22}{'':>8}{'wall time':^26}{'CPU time':^26}")
+    header = f"{'ticks':<22}{'count':>8}" + f"{'median [µs]':>14}{'p99 [µs]':>12}" * 2
+    print(header)
+    for name, (wall, cpu) in (
+        ("launch (double sup.)", launch),
+        ("walking", walking),
+        ("all", every),
     ):
-        print(f"{name:<22}{len(samples):>8}{med:>14.1f}{p99:>12.1f}")
+        row = f"{name:<22}{len(wall):>8}"
+        for samples in (wall, cpu):
+            med, p99 = stats(samples)
+            row += f"{med:>14.1f}{p99:>12.1f}"
+        print(row)
+    if parts is not None:
+        parts.report(len(every[0]))
     print(f"\nreal-time factor (simulation + control): {metrics['real_time_factor']:.2f}")
     print("budget: 500 µs per tick (2 kHz), aim 200 µs")
     print(
@@ -109,17 +137,70 @@ def main() -> None:
                 "library": str(library),
                 "simulated_s": metrics["simulated_s"],
                 "fell": metrics["fell"],
-                "ticks": len(launch) + len(walking),
+                "ticks": len(every[0]),
                 "tick_median_us": all_med,
                 "tick_p99_us": all_p99,
+                "tick_cpu_median_us": cpu_med,
+                "tick_cpu_p99_us": cpu_p99,
                 "walking_tick_median_us": walk_med,
                 "walking_tick_p99_us": walk_p99,
+                "walking_tick_cpu_median_us": walk_cpu_med,
+                "walking_tick_cpu_p99_us": walk_cpu_p99,
                 "launch_tick_median_us": launch_med,
                 "real_time_factor": metrics["real_time_factor"],
                 "controller_build_s": load_s,
             }
         )
     )
+
+
+class time_parts:  # noqa: N801 (used like a function; restore() undoes it)
+    """Wrap the tick's parts with wall-clock timers (on the controller and its classes)."""
+
+    def __init__(self, controller: WalkingController) -> None:
+        self.samples: dict[str, list[float]] = defaultdict(list)
+        self._undo = []
+        self._wrap(controller.state_map, "design_state", "state map")
+        self._wrap(controller.dynamics, "evaluate", "output dynamics (evaluate)")
+        self._wrap(OutputDynamics, "solve_inputs", "torques (solve_inputs)", static=True)
+        self._wrap(controller, "_reduced_state", "ALIP state (_reduced_state)")
+        self._wrap(ControlDomain, "nominal", "gait nominal")
+        self._wrap(controller._footholds, "apply", "footholds")
+        self._wrap(AnkleTorqueMPC, "solve", "MPC solve")
+        self._wrap(controller.double_support, "evaluate", "double-support dynamics")
+
+    def _wrap(self, owner, name: str, label: str, static: bool = False) -> None:
+        original = owner.__dict__.get(name) if isinstance(owner, type) else None
+        function = getattr(owner, name)
+        record = self.samples[label]
+
+        def timed(*args, **kwargs):
+            start = time.perf_counter()
+            result = function(*args, **kwargs)
+            record.append(time.perf_counter() - start)
+            return result
+
+        setattr(owner, name, staticmethod(timed) if static else timed)
+        if isinstance(owner, type):
+            self._undo.append(lambda: setattr(owner, name, original))
+        else:
+            self._undo.append(lambda: delattr(owner, name))
+
+    def restore(self) -> None:
+        for undo in reversed(self._undo):
+            undo()
+        self._undo.clear()
+
+    def report(self, ticks: int) -> None:
+        print(f"\n{'part':<30}{'calls':>8}{'median [µs]':>14}{'p99 [µs]':>12}{'per tick':>10}")
+        for label, samples in self.samples.items():
+            if not samples:
+                continue
+            us = np.array(samples) * 1e6
+            print(
+                f"{label:<30}{len(us):>8}{np.median(us):>14.1f}{np.percentile(us, 99):>12.1f}"
+                f"{us.sum() / ticks:>10.1f}"
+            )
 
 
 if __name__ == "__main__":

@@ -265,6 +265,7 @@ class AnkleTorqueMPC:
             self._next_d = np.full(N, cfg.torque_weight * h)
         terminal = cfg._terminal_weights()
         self._rows = [row for row, _ in terminal]
+        self._row_index = np.array(self._rows)
         self._weights = np.array([weight for _, weight in terminal])
         self._s_samples = nominal.s.tolist()
         self._theta_samples = nominal.theta_rad.tolist()
@@ -284,14 +285,15 @@ class AnkleTorqueMPC:
             raise MPCNotBuiltError()
         samples = self._s_samples
         phase = min(max(s, 0.0), 1.0)
-        index = min(max(bisect_right(samples, phase) - 1, 0), len(samples) - 2)
-        s0, s1 = samples[index], samples[index + 1]
+        i = min(max(bisect_right(samples, phase) - 1, 0), len(samples) - 2)
+        s0, s1 = samples[i], samples[i + 1]
         f = (phase - s0) / (s1 - s0)
-
-        def lerp(values: list[float]) -> float:
-            return values[index] + f * (values[index + 1] - values[index])
-
-        return lerp(self._theta_samples), lerp(self._L_samples), lerp(self._u_samples)
+        theta, L, u = self._theta_samples, self._L_samples, self._u_samples
+        return (
+            theta[i] + f * (theta[i + 1] - theta[i]),
+            L[i] + f * (L[i + 1] - L[i]),
+            u[i] + f * (u[i + 1] - u[i]),
+        )
 
     def condensed_qp(self, state: tuple[float, float], s: float) -> CondensedQP:
         """The QP of the tick at phase ``s`` for ``state = (θ_c [rad], L [kg·m²/s])``.
@@ -344,7 +346,7 @@ class AnkleTorqueMPC:
             rest += 1
         # Column/element 0 is the interval that contains s; the rest are whole intervals.
         sens_end = self._G_cur[:, rest - 1 :].copy()
-        sens_end[0, 0], sens_end[1, 0] = first
+        sens_end[:, 0] = first
         bound = self.config.torque_bound_nm
         lo = self._lo_cur[rest - 1 :].copy()
         hi = self._hi_cur[rest - 1 :].copy()
@@ -352,9 +354,10 @@ class AnkleTorqueMPC:
         lo[0], hi[0] = -bound - u_nom, bound - u_nom
         d[0] = self.config.torque_weight * first_duration
         if self.config.horizon_steps == 1:
+            rows = self._row_index
             return (
-                sens_end[self._rows],
-                offset_end[self._rows],
+                sens_end.take(rows, axis=0),
+                offset_end.take(rows),
                 d,
                 lo,
                 hi,

@@ -14,6 +14,7 @@ lateral :class:`~gaitlib.alip.FootPlacementTable` (read from the gait's
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -163,17 +164,19 @@ class ControlDomain:
                 self.yaw_samples_rad,
             ]
         )
+        self._rows = list(self._packed)  # per-sample rows (views): no indexing per tick
+        self._phases = self.phase_samples.tolist()
+        self._n_tau = self.tau_samples.shape[1]
 
     def nominal(self, s: float) -> NominalSample:
         """Nominal torques and ALIP values at phase ``s`` (linear interpolation, clipped)."""
         s = min(max(s, 0.0), 1.0)
-        phases = self.phase_samples
-        i = int(np.searchsorted(phases, s, side="right")) - 1
-        i = min(max(i, 0), len(phases) - 2)
+        phases = self._phases
+        i = min(max(bisect_right(phases, s) - 1, 0), len(phases) - 2)
         w = (s - phases[i]) / (phases[i + 1] - phases[i])
-        row = (1.0 - w) * self._packed[i] + w * self._packed[i + 1]
-        n = self.tau_samples.shape[1]
-        return NominalSample(row[:n], *(float(x) for x in row[n:]))
+        row = (1.0 - w) * self._rows[i] + w * self._rows[i + 1]
+        n = self._n_tau
+        return NominalSample(row[:n], *row[n:].tolist())
 
     def nominal_torque(self, s: float) -> np.ndarray:
         """Nominal actuator torques (10,) at phase ``s`` [N·m]."""

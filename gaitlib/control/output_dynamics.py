@@ -34,18 +34,30 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cache, cached_property
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import lapack
 
-from gaitlib.model.cassie import CassieModel, euler_from_rotation
+from gaitlib.errors import ModelError
+from gaitlib.model.cassie import CassieModel
 from gaitlib.model.outputs import N_OUTPUTS, OUTPUT_NAMES
 
 __all__ = ["N_OUTPUTS", "OUTPUT_NAMES", "OutputDynamics", "OutputState"]
 
 _LOCAL = pin.ReferenceFrame.LOCAL
 _WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-_STANCE_ROWS = [0, 1, 2, 4, 5]  # contact frame: x, y, z translation; pitch, yaw rotation
+_gesv = lapack.dgesv  # LU solve without numpy.linalg.solve's ~8 µs of checks
+
+# One matrix W (20 × nv) holds every Jacobian row of a tick, with its drift J̇ v alongside:
+#   0       stance contact frame roll (free in single support; fixed for the joint map)
+#   1-5     stance contact: x, y, z translation, pitch, yaw rotation (local frame)   ┐
+#   6-9     shin rates (left, right), closure distances (left, right)                ┘ J_c
+#   10      stance toe (held still for the joint map)
+#   11-19   the nine outputs: J_y
+_ROLL, _CONSTRAINTS, _TOE, _OUTPUTS = 0, slice(1, 10), 10, slice(11, 20)
+_STANCE_LOCAL_ROWS = np.array([3, 0, 1, 2, 4, 5])  # frame Jacobian rows into W[0:6]
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,10 +69,11 @@ class OutputState:
         dy: Output rates J_y v (9,).
         J: Output Jacobian ∂h/∂q in Pinocchio velocity coordinates (9 × 20).
         drift: J̇_y v (9,).
-        joint_map: ∂q/∂q_a (20 × 10) of the stance-fixed robot: how the generalized velocity
-            follows the actuator joints when the stance foot is fully fixed (roll included),
-            the springs and closures hold and the stance toe is still (its column is zero).
-        free_columns: The nine actuator columns of ``joint_map`` other than the stance toe.
+        free_columns: The nine actuator columns of :attr:`joint_map` other than the stance toe.
+        stance_fixed_rows: The 11 velocity constraints (11 × 20) of the stance-fixed robot:
+            the stance contact frame's roll, the nine rows of J_c and the stance toe (the
+            first rows of the evaluation's Jacobian rows; ``J`` is its last nine).
+        joint_map_solver: Solves ``stance_fixed_rows`` for :attr:`joint_map`.
         stance_point_velocity_world_mps: Velocity of the stance contact point (3,) [m/s]: the
             surface's velocity on a treadmill or walkway while the foot does not slip.
         stance_sole_low_m: World z of the lower of the stance sole's toe and heel points [m].
@@ -78,8 +91,9 @@ class OutputState:
     dy: np.ndarray
     J: np.ndarray
     drift: np.ndarray
-    joint_map: np.ndarray
     free_columns: list[int]
+    stance_fixed_rows: np.ndarray
+    joint_map_solver: StanceJointMap
     stance_point_velocity_world_mps: np.ndarray
     stance_sole_low_m: float
     swing_sole_low_m: float
@@ -91,12 +105,72 @@ class OutputState:
     com_world_m: np.ndarray
     stance_pitch_rate_radps: float = 0.0
 
+    @cached_property
+    def joint_map(self) -> np.ndarray:
+        """∂q/∂q_a (20 × 10) of the stance-fixed robot: how the generalized velocity follows the
+        actuator joints when the stance foot is fully fixed (roll included), the springs and
+        closures hold and the stance toe is still (its column is zero).
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a × b for 3-vectors (np.cross costs ~10 µs per call)."""
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
+        Solved on first access (the output-linearization tick never reads it).
+        """
+        return self.joint_map_solver.solve(self.stance_fixed_rows)
+
+
+class StanceJointMap:
+    """∂q/∂q_a from the stance-fixed constraint rows of one stance foot.
+
+    Args:
+        nv: Velocity dimension.
+        actuator_indices: Velocity index of each actuator (design order).
+        toe: Velocity index of the stance toe.
+    """
+
+    def __init__(self, nv: int, actuator_indices: np.ndarray, toe: int) -> None:
+        free = [int(i) for i in actuator_indices if i != toe]
+        dependent = [i for i in range(nv) if i not in free]  # base, springs, tarsi, toe
+        columns = [int(np.flatnonzero(actuator_indices == i)[0]) for i in free]
+        self.free_columns = columns
+        self._n_dependent = len(dependent)
+        self._column_order = np.array(dependent + free)  # dependent coordinates first
+        self._template = np.zeros((nv, len(actuator_indices)))
+        self._template[free, columns] = 1.0
+        self._dependent_block = np.ix_(dependent, columns)
+
+    def solve(self, rows: np.ndarray) -> np.ndarray:
+        """The joint map (nv × n_u) of the rows (11 × nv) that the stance-fixed robot holds."""
+        ordered = rows.take(self._column_order, axis=1)
+        n = self._n_dependent
+        _, _, block, info = _gesv(ordered[:, :n], ordered[:, n:])
+        if info != 0:
+            raise np.linalg.LinAlgError("singular stance-fixed joint map")
+        N = self._template.copy()
+        N[self._dependent_block] = -block
+        return N
+
+
+class _Side:
+    """Frame ids, coordinate indices and constant matrix entries of one stance foot."""
+
+    def __init__(self, owner: OutputDynamics, robot: CassieModel, stance: str) -> None:
+        nv, act = owner.nv, owner.actuator_indices
+        swing = "left" if stance == "right" else "right"
+        self.stance_frame = owner._contact[stance]
+        self.swing_frame = owner._contact[swing]
+        # Toe and heel points in their contact frame (same body): z = p_z + R[2] @ offsets.
+        self.stance_sole = owner._sole_offsets[stance]
+        self.swing_sole = owner._sole_offsets[swing]
+        self.stance_yaw_q = owner._hip_yaw[stance] + 1
+        self.swing_yaw_q = owner._hip_yaw[swing] + 1
+        toe = robot.index(f"{stance}-foot")
+        self.joint_map = StanceJointMap(nv, act, toe)
+        # The tick's Jacobian rows W (layout at the top of the module), constant entries set.
+        rows = np.zeros((20, nv))
+        for k, shin in enumerate(owner._shin):
+            rows[6 + k, shin] = 1.0
+        rows[10, toe] = 1.0
+        rows[13, owner._hip_yaw[stance]] = 1.0
+        rows[14, owner._hip_yaw[swing]] = 1.0
+        self.rows = rows
 
 
 class OutputDynamics:
@@ -113,7 +187,6 @@ class OutputDynamics:
         self.nv = self.model.nv
         self.actuator_indices = np.asarray(robot.actuator_indices, dtype=int)
         self._zero = np.zeros(self.nv)
-        self._diagonal = np.diag_indices(self.nv)
         self._contact = {
             side: self.model.getFrameId(robot.description.contact(side).frame)
             for side in ("left", "right")
@@ -128,20 +201,40 @@ class OutputDynamics:
             )
             for side in ("left", "right")
         }
+        self._sole_offsets = {side: self._sole_points(side) for side in ("left", "right")}
         self._hip_yaw = {side: robot.index(f"{side}-hip-yaw") for side in ("left", "right")}
         self._shin = [robot.index(f"{side}-shin") for side in ("left", "right")]
         self._closures = [
             (self.model.getFrameId(c.frame_a), self.model.getFrameId(c.frame_b))
             for c in robot.description.closures
         ]
-        act = self.actuator_indices
-        self._map_indices = {}
-        for side in ("left", "right"):
-            toe = robot.index(f"{side}-foot")
-            free = [int(i) for i in act if i != toe]
-            dependent = [i for i in range(self.nv) if i not in free]  # base, springs, tarsi, toe
-            columns = [int(np.flatnonzero(act == i)[0]) for i in free]
-            self._map_indices[side] = (toe, free, dependent, columns)
+        self._sides = {side: _Side(self, robot, side) for side in ("left", "right")}
+        # [B | −h] (nv × (n_u + 1)): the actuator selection and a column for the bias forces.
+        n_u = len(self.actuator_indices)
+        self._inputs = np.zeros((self.nv, n_u + 1))
+        self._inputs[self.actuator_indices, np.arange(n_u)] = 1.0
+        self._minv_symmetric = self._check_minverse_symmetric()
+
+    def _sole_points(self, side: str) -> np.ndarray:
+        """Toe and heel points (columns, 3 × 2) in ``side``'s contact frame [m]."""
+        frames = self.model.frames
+        contact = frames[self._contact[side]]
+        points = []
+        for f in self._sole[side]:
+            if frames[f].parentJoint != contact.parentJoint:
+                raise ModelError(
+                    f"sole point frame {frames[f].name!r} is not on the body of the contact "
+                    f"frame {contact.name!r}; the sole heights assume it is",
+                    field=frames[f].name,
+                )
+            points.append(contact.placement.actInv(frames[f].placement).translation)
+        return np.column_stack(points)
+
+    def _check_minverse_symmetric(self) -> bool:
+        """Whether ``pin.computeMinverse`` returns the full matrix (it fills only the upper
+        triangle in some Pinocchio versions; then the lower one is mirrored per call)."""
+        Minv = pin.computeMinverse(self.model, self.model.createData(), pin.neutral(self.model))
+        return bool(np.array_equal(Minv, Minv.T))
 
     def frame_point(self, side: str) -> int:
         """Pinocchio frame id of ``side``'s contact frame."""
@@ -155,114 +248,109 @@ class OutputDynamics:
         With ``dynamics=False`` the mass matrix is not formed and ``A``, ``b`` are ``None``
         (what the joint-PD tracking needs, at about half the cost).
         """
-        model, data = self.model, self.data
-        swing = "left" if stance == "right" else "right"
-        fs, fw = self._contact[stance], self._contact[swing]
+        model, data, side = self.model, self.data, self._sides[stance]
+        fs, fw = side.stance_frame, side.swing_frame
         if dynamics:
-            pin.computeAllTerms(model, data, q, v)  # nle, joint Jacobians, Jcom (and M)
-            h = data.nle.copy()
-        else:
-            pin.computeJointJacobians(model, data, q)
-            pin.jacobianCenterOfMass(model, data, False)  # from the joint Jacobians just computed
-        Jcom = data.Jcom.copy()
-        com = data.com[0].copy()
+            pin.nonLinearEffects(model, data, q, v)
+            np.negative(data.nle, out=self._inputs[:, -1])
+        pin.computeJointJacobians(model, data, q)
+        pin.jacobianCenterOfMass(model, data, False)  # from the joint Jacobians just computed
         pin.updateFramePlacements(model, data)
         Js_local = pin.getFrameJacobian(model, data, fs, _LOCAL)
         Js_world = pin.getFrameJacobian(model, data, fs, _WORLD)
         Jw_world = pin.getFrameJacobian(model, data, fw, _WORLD)
-        closure_J, closure_geom = [], []
-        for fa, fb in self._closures:
-            d = data.oMf[fa].translation - data.oMf[fb].translation
-            Ja = pin.getFrameJacobian(model, data, fa, _WORLD)[:3]
-            Jb = pin.getFrameJacobian(model, data, fb, _WORLD)[:3]
-            closure_J.append(Ja - Jb)
-            closure_geom.append(d)
-        p_st = data.oMf[fs].translation.copy()
-        p_sw = data.oMf[fw].translation.copy()
-        R_st = data.oMf[fs].rotation.copy()
-        x_sw = data.oMf[fw].rotation[:, 0].copy()
-
-        if dynamics:
-            acc_st_local, acc_st, acc_sw, acc_sw_angular, closure_drift, acom = self._drifts(
-                q, v, fs, fw, closure_geom, closure_J
+        W = side.rows.copy()  # layout at the top of the module; J_y is returned as a view
+        Js_local.take(_STANCE_LOCAL_ROWS, axis=0, out=W[0:6], mode="clip")
+        np.subtract(data.Jcom[2], Js_world[2], out=W[15])
+        np.subtract(Jw_world[:3], Js_world[:3], out=W[16:19])
+        oMf = data.oMf
+        com = data.com[0].copy()
+        stance_pose, swing_pose = oMf[fs], oMf[fw]
+        p_st = stance_pose.translation.copy()
+        p_sw = swing_pose.translation.copy()
+        R_st = stance_pose.rotation.copy()
+        R_sw = swing_pose.rotation  # a view: read before the next Pinocchio call
+        x0, x1, x2 = R_sw[:, 0].tolist()
+        stance_low = p_st[2] + min((R_st[2] @ side.stance_sole).tolist())
+        swing_low = p_sw[2] + min((R_sw[2] @ side.swing_sole).tolist())
+        # Closures: distance rows d·(J_a − J_b)/|d|, both from one product.
+        Jab = np.empty((6, self.nv))
+        unit = np.zeros((2, 6))
+        geometry = []
+        for k, (fa, fb) in enumerate(self._closures):
+            np.subtract(
+                pin.getFrameJacobian(model, data, fa, _WORLD)[:3],
+                pin.getFrameJacobian(model, data, fb, _WORLD)[:3],
+                out=Jab[3 * k : 3 * k + 3],
             )
-        else:  # the drift terms only enter ÿ = A u + b
-            acc_st_local = pin.Motion.Zero()
-            acc_st = acc_sw = acc_sw_angular = acom = np.zeros(3)
-            closure_drift = [0.0, 0.0]
+            ax, ay, az = oMf[fa].translation.tolist()
+            bx, by, bz = oMf[fb].translation.tolist()
+            d = (ax - bx, ay - by, az - bz)
+            n = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+            unit[k, 3 * k : 3 * k + 3] = d
+            geometry.append((d, n))
+        unit[0] /= geometry[0][1]
+        unit[1] /= geometry[1][1]
+        np.matmul(unit, Jab, out=W[8:10])
 
-        # Constraints J_c (9 × nv) and their drift.
-        nv = self.nv
-        Jc = np.zeros((9, nv))
-        drift_c = np.zeros(9)
-        Jc[0:5] = Js_local[_STANCE_ROWS]
-        drift_c[0:3] = acc_st_local.linear
-        drift_c[3:5] = acc_st_local.angular[1:3]
-        for k, (i, d, Jab) in enumerate(zip(self._shin, closure_geom, closure_J, strict=True)):
-            Jc[5 + 2 * k, i] = 1.0
-            Jc[6 + 2 * k] = d @ Jab / math.sqrt(d @ d)
-            drift_c[6 + 2 * k] = closure_drift[k]
-
-        # Outputs, Jacobian J_y (9 × nv) and drift.
-        R_base = pin.Quaternion(q[6], q[3], q[4], q[5]).normalized().matrix()
-        _, pitch, roll = euler_from_rotation(R_base)
+        # Pelvis roll and pitch rows: (yaw, pitch, roll) rates from the body ω, closed form.
+        qx, qy, qz, qw = q[3:7].tolist()
+        norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+        qx, qy, qz, qw = qx / norm, qy / norm, qz / norm, qw / norm
+        r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
+        r10 = 2.0 * (qx * qy + qz * qw)
+        r20 = 2.0 * (qx * qz - qy * qw)
+        r21 = 2.0 * (qy * qz + qx * qw)
+        r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+        pitch = math.atan2(-r20, math.hypot(r00, r10))
+        roll = math.atan2(r21, r22)
         cp, sp, cr, sr = math.cos(pitch), math.sin(pitch), math.cos(roll), math.sin(roll)
-        # (yaw, pitch, roll) rates from the body ω: the inverse of E(pitch, roll), closed form.
-        E_inv = np.array(
-            [
-                [0.0, sr / cp, cr / cp],
-                [0.0, cr, -sr],
-                [1.0, sp * sr / cp, sp * cr / cp],
-            ]
-        )
-        Jy = np.zeros((9, nv))
-        drift_y = np.zeros(9)
-        Jy[0, 3:6] = E_inv[2]
-        Jy[1, 3:6] = E_inv[1]
-        Jy[2, self._hip_yaw[stance]] = 1.0
-        Jy[3, self._hip_yaw[swing]] = 1.0
-        Jy[4] = Jcom[2] - Js_world[2]
-        drift_y[4] = acom[2] - acc_st[2]
-        Jy[5:8] = Jw_world[:3] - Js_world[:3]
-        drift_y[5:8] = acc_sw - acc_st
-        c_sw = math.hypot(x_sw[0], x_sw[1])
-        swing_pitch = math.atan2(x_sw[2], c_sw)
-        lever = np.array([x_sw[1], -x_sw[0], 0.0])  # x_sw × e_z
-        Jy[8] = lever @ Jw_world[3:6] / c_sw
-        omega_sw = Jw_world[3:6] @ v
-        pitch_rate = float(Jy[8] @ v)
-        alpha_sw = acc_sw_angular
-        wx = _cross(omega_sw, x_sw)
-        ddxz = float(
-            alpha_sw[0] * x_sw[1]
-            - alpha_sw[1] * x_sw[0]
-            + omega_sw[0] * wx[1]
-            - omega_sw[1] * wx[0]
-        )
-        drift_y[8] = (ddxz + math.sin(swing_pitch) * pitch_rate**2) / c_sw
+        W[11:13, 3:6] = ((1.0, sp * sr / cp, sp * cr / cp), (0.0, cr, -sr))
+        # Swing pitch row: (x_sw × e_z)·ω / |x_xy|.
+        c_sw = math.hypot(x0, x1)
+        swing_pitch = math.atan2(x2, c_sw)
+        np.subtract(x1 * Jw_world[3], x0 * Jw_world[4], out=W[19])
+        W[19] /= c_sw
+        Jy = W[_OUTPUTS]
+        dy = Jy @ v
         y = np.array(
             [
                 roll,
                 pitch,
-                q[self._hip_yaw[stance] + 1],
-                q[self._hip_yaw[swing] + 1],
+                q[side.stance_yaw_q],
+                q[side.swing_yaw_q],
                 com[2] - p_st[2],
-                *(p_sw - p_st),
+                p_sw[0] - p_st[0],
+                p_sw[1] - p_st[1],
+                p_sw[2] - p_st[2],
                 swing_pitch,
             ]
         )
 
-        joint_map = self._joint_map(Js_local, Jc, stance)
+        # Drifts J̇ v (the classical accelerations at q̈ = 0), rows as W; zero without dynamics.
+        drift = np.zeros(20)
+        a0 = a1 = 0.0  # swing contact frame's angular acceleration at q̈ = 0 (world x, y)
+        if dynamics:
+            a0, a1 = self._drifts(q, v, side, Jab, geometry, drift)
+        # Swing pitch: d²(x_z)/dt² of the contact x axis = (α × x + ω × (ω × x))_z.
+        w0, w1, w2 = (Jw_world[3:6] @ v).tolist()
+        wx0 = w1 * x2 - w2 * x1
+        wx1 = w2 * x0 - w0 * x2
+        ddxz = a0 * x1 - a1 * x0 + w0 * wx1 - w1 * wx0
+        drift[19] = (ddxz + math.sin(swing_pitch) * float(dy[8]) ** 2) / c_sw
+        drift_y = drift[_OUTPUTS]
+
         common = {
             "y": y,
-            "dy": Jy @ v,
+            "dy": dy,
             "J": Jy,
             "drift": drift_y,
-            "joint_map": joint_map,
-            "free_columns": self._map_indices[stance][3],
+            "free_columns": side.joint_map.free_columns,
+            "stance_fixed_rows": W[_ROLL : _TOE + 1],
+            "joint_map_solver": side.joint_map,
             "stance_point_velocity_world_mps": Js_world[:3] @ v,
-            "stance_sole_low_m": min(data.oMf[f].translation[2] for f in self._sole[stance]),
-            "swing_sole_low_m": min(data.oMf[f].translation[2] for f in self._sole[swing]),
+            "stance_sole_low_m": stance_low,
+            "swing_sole_low_m": swing_low,
             "stance_point_world_m": p_st,
             "swing_point_world_m": p_sw,
             "stance_rotation": R_st,
@@ -271,55 +359,55 @@ class OutputDynamics:
         }
         if not dynamics:
             return OutputState(A=None, b=None, **common)
-        # Constrained dynamics. M⁻¹ from Pinocchio (upper triangle; armature included), 20 µs
-        # against 43 µs for a NumPy Cholesky factorization and inverse.
-        upper = np.triu(pin.computeMinverse(model, data, q))
-        Minv = upper + upper.T
-        Minv[self._diagonal] -= upper[self._diagonal]
-        MJ = Minv @ Jc.T
-        K = Jc @ MJ
-        K_inv_Jc = np.linalg.solve(K, np.hstack([Jc @ Minv, drift_c[:, None]]))
-        PMinv = Minv - MJ @ K_inv_Jc[:, :nv]
-        JyPMinv = Jy @ PMinv
-        A = JyPMinv[:, self.actuator_indices]
-        b = -JyPMinv @ h - Jy @ (MJ @ K_inv_Jc[:, nv]) + drift_y
-        return OutputState(A=A, b=b, **common)
+        # Constrained dynamics with K = J_c M⁻¹ J_cᵀ: [A | b − drift_y] =
+        # J_y M⁻¹ [B | −h] − J_y M⁻¹ J_cᵀ K⁻¹ (J_c M⁻¹ [B | −h] + [0 | drift_c]).
+        # M⁻¹ from Pinocchio (armature included), 5 µs against 43 µs for a NumPy Cholesky.
+        Minv = pin.computeMinverse(model, data, q)
+        if not self._minv_symmetric:
+            upper = np.triu(Minv)
+            Minv = upper + np.triu(Minv, 1).T
+        WM = W @ Minv
+        WMJc = WM @ W[_CONSTRAINTS].T  # rows of J_c: K; rows of J_y: J_y M⁻¹ J_cᵀ
+        R = WM @ self._inputs
+        R[_CONSTRAINTS, -1] += drift[_CONSTRAINTS]
+        _, _, Z, info = _gesv(WMJc[_CONSTRAINTS], R[_CONSTRAINTS])
+        if info != 0:
+            raise np.linalg.LinAlgError("singular constraint matrix J_c M⁻¹ J_cᵀ")
+        R = R[_OUTPUTS] - WMJc[_OUTPUTS] @ Z
+        return OutputState(A=R[:, :-1], b=R[:, -1] + drift_y, **common)
 
-    def _drifts(self, q, v, fs, fw, closure_geom, closure_J):
-        """Classical accelerations at q̈ = 0: the J̇ v terms of the constraints and outputs."""
+    def _drifts(self, q, v, side, Jab, geometry, drift) -> tuple[float, float]:
+        """Classical accelerations at q̈ = 0: the J̇ v terms of the constraints and of the CoM
+        and swing point outputs, written into ``drift`` (the rows of W).
+
+        ``Jab`` stacks the closures' J_a − J_b (6 × nv), ``geometry`` their (d (3 floats), |d|).
+
+        Returns:
+            The swing contact frame's angular acceleration about world x and y.
+        """
         model, data = self.model, self.data
+        fs, fw = side.stance_frame, side.swing_frame
         pin.forwardKinematics(model, data, q, v, self._zero)
-        pin.updateFramePlacements(model, data)
-        acc_st_local = pin.getFrameClassicalAcceleration(model, data, fs, _LOCAL)
+        acc_st_local = pin.getFrameClassicalAcceleration(model, data, fs, _LOCAL).vector
         acc_st = pin.getFrameClassicalAcceleration(model, data, fs, _WORLD).linear
-        acc_sw = pin.getFrameClassicalAcceleration(model, data, fw, _WORLD)
-        closure_drift = []
-        for (fa, fb), d, Jab in zip(self._closures, closure_geom, closure_J, strict=True):
-            dd = Jab @ v
-            a_rel = (
+        acc_sw = pin.getFrameClassicalAcceleration(model, data, fw, _WORLD).vector
+        drift[1:4] = acc_st_local[0:3]
+        drift[4:6] = acc_st_local[4:6]
+        dd_all = (Jab @ v).tolist()
+        for k, ((fa, fb), (d, n)) in enumerate(zip(self._closures, geometry, strict=True)):
+            d0, d1, d2 = d
+            e0, e1, e2 = dd_all[3 * k : 3 * k + 3]  # d/dt of d
+            a0, a1, a2 = (
                 pin.getFrameClassicalAcceleration(model, data, fa, _WORLD).linear
                 - pin.getFrameClassicalAcceleration(model, data, fb, _WORLD).linear
-            )
-            n = float(np.linalg.norm(d))
-            closure_drift.append((d @ a_rel + dd @ dd - (d @ dd) ** 2 / n**2) / n)
-        pin.centerOfMass(model, data, q, v, self._zero)
-        acom = data.acom[0].copy()
-        return acc_st_local, acc_st, acc_sw.linear, acc_sw.angular, closure_drift, acom
-
-    def _joint_map(self, Js_local: np.ndarray, Jc: np.ndarray, stance: str) -> np.ndarray:
-        """∂q/∂q_a with the stance foot fixed (6 rows), springs, closures, stance toe still."""
-        toe, free, dependent, columns = self._map_indices[stance]
-        rows = np.empty((11, self.nv))
-        rows[0] = Js_local[3]
-        rows[1:10] = Jc
-        rows[10] = 0.0
-        rows[10, toe] = 1.0
-        N = np.zeros((self.nv, len(self.actuator_indices)))
-        N[free, columns] = 1.0
-        block = np.linalg.solve(rows[:, dependent], rows[:, free])
-        N[dependent] = 0.0
-        N[np.asarray(dependent)[:, None], np.asarray(columns)[None, :]] = -block
-        return N
+            ).tolist()
+            d_dd = d0 * e0 + d1 * e1 + d2 * e2
+            d_a = d0 * a0 + d1 * a1 + d2 * a2
+            drift[8 + k] = (d_a + (e0 * e0 + e1 * e1 + e2 * e2) - d_dd * d_dd / (n * n)) / n
+        pin.centerOfMass(model, data, pin.ACCELERATION, False)  # from the kinematics above
+        drift[15] = data.acom[0][2] - acc_st[2]
+        np.subtract(acc_sw[0:3], acc_st, out=drift[16:19])
+        return float(acc_sw[3]), float(acc_sw[4])
 
     @staticmethod
     def joint_corrections(
@@ -364,16 +452,33 @@ class OutputDynamics:
             reference: Torques to stay near when damped (10,) [N·m].
             damping: λ [(output acceleration unit)/(N·m)].
         """
-        n = out.A.shape[1]
-        free = [i for i in range(n) if i != fixed_index]
-        rhs = ydd_desired - out.b - out.A[:, fixed_index] * fixed_value
-        A = out.A[:, free]
+        A_all = out.A
+        n = A_all.shape[1]
+        free = _other_indices(n, fixed_index)
+        rhs = ydd_desired - out.b - A_all[:, fixed_index] * fixed_value
+        A = A_all.take(free, axis=1)
         u = np.empty(n)
         if damping > 0.0:
-            u_ref = np.zeros(len(free)) if reference is None else np.asarray(reference)[free]
-            H = A.T @ A + damping**2 * np.eye(len(free))
-            u[free] = u_ref + np.linalg.solve(H, A.T @ (rhs - A @ u_ref))
+            if reference is None:
+                u_ref = np.zeros(len(free))
+            else:
+                u_ref = np.asarray(reference, dtype=float).take(free)
+            H = A.T @ A
+            H.flat[:: len(free) + 1] += damping**2
+            _, _, step, info = _gesv(H, A.T @ (rhs - A @ u_ref))
+            solution = u_ref + step
         else:
-            u[free] = np.linalg.solve(A, rhs)
+            _, _, solution, info = _gesv(A, rhs)
+        if info != 0:
+            raise np.linalg.LinAlgError("singular output dynamics: no torques give ÿ")
+        u[free] = solution
         u[fixed_index] = fixed_value
         return u
+
+
+@cache
+def _other_indices(n: int, index: int) -> np.ndarray:
+    """0 … n−1 without ``index`` (read-only; cached per call signature)."""
+    others = np.array([i for i in range(n) if i != index])
+    others.flags.writeable = False
+    return others

@@ -21,6 +21,7 @@ a missing joint, a non-finite number or a quaternion far from unit norm.
 from __future__ import annotations
 
 import math
+import operator
 
 import numpy as np
 
@@ -54,35 +55,43 @@ class StateMap:
 
     def __init__(self, robot: CassieModel) -> None:
         self.joint_names = robot.joint_names
-        self._q = np.zeros(robot.nq)
-        self._v = np.zeros(robot.nv)
+        self._nq, self._nv = robot.nq, robot.nv
+        self._joints = operator.itemgetter(*self.joint_names)  # one call for every joint
 
     def design_state(self, state: RobotState) -> tuple[np.ndarray, np.ndarray] | None:
         """``(q (21,), v (20,))`` of ``state``, or ``None`` if the state is not usable.
 
-        The returned arrays are fresh copies.
+        The returned arrays are fresh (two views of one new buffer).
         """
         try:
-            position, rate = state.joint_position_rad, state.joint_velocity_radps
-            joints = [position[name] for name in self.joint_names]
-            rates = [rate[name] for name in self.joint_names]
+            joints = self._joints(state.joint_position_rad)
+            rates = self._joints(state.joint_velocity_radps)
             w, x, y, z = (float(c) for c in state.pelvis_quaternion_in_world)
             p = np.asarray(state.pelvis_position_in_world_m, dtype=float)
-            v_world = np.asarray(state.pelvis_linear_velocity_in_world_mps, dtype=float)
+            vx, vy, vz = (float(c) for c in state.pelvis_linear_velocity_in_world_mps)
             omega = np.asarray(state.pelvis_angular_velocity_in_pelvis_radps, dtype=float)
         except (KeyError, TypeError, ValueError, AttributeError):
             return None
         norm = math.sqrt(w * w + x * x + y * y + z * z)
         if not (math.isfinite(norm) and abs(norm - 1.0) < _QUATERNION_NORM_TOLERANCE):
             return None
-        q, v = self._q, self._v
+        state_vector = np.empty(self._nq + self._nv)
+        q, v = state_vector[: self._nq], state_vector[self._nq :]
         q[0:3] = p
-        q[3:7] = (x / norm, y / norm, z / norm, w / norm)  # Pinocchio: x y z w
+        w, x, y, z = w / norm, x / norm, y / norm, z / norm
+        q[3:7] = (x, y, z, w)  # Pinocchio: x y z w
         q[7:] = joints
-        R = quaternion_wxyz_to_matrix(w, x, y, z)
-        v[0:3] = R.T @ v_world
+        # Pelvis-frame linear velocity Rᵀ v_world (R of quaternion_wxyz_to_matrix, unrolled).
+        r00, r01, r02 = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
+        r10, r11, r12 = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
+        r20, r21, r22 = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+        v[0:3] = (
+            r00 * vx + r10 * vy + r20 * vz,
+            r01 * vx + r11 * vy + r21 * vz,
+            r02 * vx + r12 * vy + r22 * vz,
+        )
         v[3:6] = omega
         v[6:] = rates
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+        if not np.isfinite(state_vector).all():
             return None
-        return q.copy(), v.copy()
+        return q, v
