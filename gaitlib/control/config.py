@@ -145,10 +145,17 @@ class WalkingConfig:
             of the weight shift [m].
         launch_pitch_to_gait: Also pitch the pelvis to the first step's start during the shift
             (measured: it overshot to 0.36 rad for 0.2 and moved the CoM 13 cm forward).
-        launch_tracking: Weight-shift tracking (joint PD, or the double-support output
-            linearization with ``output_damping``).
+        launch_tracking: Weight-shift tracking: the double-support output linearization
+            (default) or joint PD to the IK pose plus the static hold torques (it survived the
+            10 % mass error too, but its first step lurched the robot 1.3 m forward,
+            measured).
         launch_kp_per_s2: Output stiffness of the output-linearized weight shift [1/s²].
         launch_kd_per_s: Its damping [1/s].
+        launch_output_damping: λ of the weight shift's damped least squares.
+        launch_ki_per_s3: Integral gain of the output-linearized weight shift [1/s³]: the
+            damped inversion leans on the model's hold torques, and with the robot 10 %
+            lighter than the model the pelvis rose until both feet left the ground at 0.9 s
+            (measured); the integral removes that steady error.
         launch_kp_Nm_per_rad: Joint stiffness of the weight shift per motor kind [N·m/rad].
         launch_kd_Nms_per_rad: Joint damping of the weight shift per motor kind [N·m·s/rad].
         shift_first_step: Shift the whole first step onto the measured outputs (see
@@ -202,6 +209,8 @@ class WalkingConfig:
     launch_com_forward_m: float = 0.0
     launch_pitch_to_gait: bool = False
     launch_tracking: Tracking = Tracking.OUTPUT_LINEARIZATION
+    launch_output_damping: float = 0.3
+    launch_ki_per_s3: float = 300.0
     launch_kp_per_s2: float = 100.0
     launch_kd_per_s: float = 20.0
     launch_kp_Nm_per_rad: tuple[float, ...] = (400.0, 400.0, 600.0, 800.0, 400.0)
@@ -287,6 +296,10 @@ class WalkingConfig:
             raise ConfigError("damping_Nms_per_rad", self.damping_Nms_per_rad, ">= 0")
         if not (math.isfinite(self.launch_duration_s) and self.launch_duration_s >= 0):
             raise ConfigError("launch_duration_s", self.launch_duration_s, "a number >= 0 s")
+        for name in ("launch_output_damping", "launch_ki_per_s3"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigError(name, value, "a finite number >= 0")
         if not (math.isfinite(self.launch_com_offset_m) and abs(self.launch_com_offset_m) < 0.3):
             raise ConfigError("launch_com_offset_m", self.launch_com_offset_m, "|offset| < 0.3 m")
         if not isinstance(self.mpc, MPCConfig):

@@ -17,7 +17,7 @@ Measured failures that shaped it are in ``docs/controller.md`` ("Start: the weig
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -28,6 +28,8 @@ from gaitlib.control.placement import smoothstep
 from gaitlib.model.cassie import CassieModel
 
 __all__ = ["LaunchPlan", "launch_torques", "plan_launch"]
+
+CONTROL_PERIOD_S = 0.0005  # launch_torques is called once per 2 kHz tick
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,6 +43,8 @@ class LaunchPlan:
         q_start: Actuated joint angles at the start (10,) [rad].
         q_shift: Joint change to the IK pose of ``y_end`` (10,) [rad].
         hold: Actuator torques that hold the start pose statically (10,) [N·m].
+        integral: Running integral of the output error (6,), updated by
+            :func:`launch_torques` [m·s, rad·s].
     """
 
     t_start_s: float
@@ -50,6 +54,7 @@ class LaunchPlan:
     q_start: np.ndarray
     q_shift: np.ndarray
     hold: np.ndarray
+    integral: np.ndarray = field(default_factory=lambda: np.zeros(6))
 
     def phase(self, t: float) -> float:
         return (t - self.t_start_s) / (self.t_end_s - self.t_start_s)
@@ -114,9 +119,10 @@ def launch_torques(
         error = y - (y0 + w * (y1 - y0))
         error[5] = (error[5] + math.pi) % (2 * math.pi) - math.pi  # yaw wraps
         rate_error = dy - (y1 - y0) * dw / T
+        plan.integral[2] += error[2] * CONTROL_PERIOD_S  # CoM height only
         ydd = (y1 - y0) * ddw / T**2 - config.launch_kp_per_s2 * error
-        ydd -= config.launch_kd_per_s * rate_error
-        lam = config.output_damping
+        ydd -= config.launch_kd_per_s * rate_error + config.launch_ki_per_s3 * plan.integral
+        lam = config.launch_output_damping
         H = A.T @ A + lam**2 * np.eye(A.shape[1])
         return plan.hold + np.linalg.solve(H, A.T @ (ydd - b - A @ plan.hold))
     kp, kd = joint_gains

@@ -122,6 +122,7 @@ class WalkingController:
             ]
         )
         self._limit = self.robot.torque_limits() * self.config.torque_scale_limit
+        self._neg_limit = -self._limit  # np.clip costs ~8 µs a call; minimum(maximum()) ~1.5
         self._shin_q = {side: self.robot.index(f"{side}-shin") + 1 for side in ("left", "right")}
         self._leg_q = {
             side: tuple(self.robot.index(f"{side}-{j}") + 1 for j in ("knee", "shin", "tarsus"))
@@ -280,7 +281,7 @@ class WalkingController:
                 st.count("invalid_state", "state missing or not finite")
                 return self._damping(state)
             joint = self._tick(*mapped, float(t))
-            if not np.all(np.isfinite(joint)):
+            if not np.isfinite(joint).all():
                 st.count("tick_error", "non-finite torque")
                 return self._damping(state)
         except Exception as err:  # the tick must never raise
@@ -327,7 +328,7 @@ class WalkingController:
                     v,
                     s,
                 )
-                return np.clip(tau, -self._limit, self._limit)
+                return np.minimum(np.maximum(tau, self._neg_limit), self._limit)
             self._launch = None
             first = self._outputs(q, v, "right")
             gait = self._select_gait()
@@ -344,12 +345,10 @@ class WalkingController:
         self._update_incline(out, v, s)
 
         sc = min(max(s, 0.0), 1.0)
-        powers = self._powers
-        n = powers.shape[1]
-        basis = [sc**k for k in range(n)]
-        yd = powers @ basis
-        dyd = powers[:, 1:] @ [k * basis[k - 1] for k in range(1, n)] / T
-        ddyd = powers[:, 2:] @ [k * (k - 1) * basis[k - 2] for k in range(2, n)] / T**2
+        basis = sc**self._exponents  # 1, s, s², …
+        yd = self._powers @ basis
+        dyd = self._powers_d @ basis[:-1] / T
+        ddyd = self._powers_dd @ basis[:-2] / T**2
         if s >= 1.0:  # late: hold the targets, but keep the swing foot going down
             dyd, ddyd = dyd * 0.0, ddyd * 0.0
             yd[_Z] -= cfg.late_descent_mps * (s - 1.0) * T
@@ -423,7 +422,7 @@ class WalkingController:
             tau = OutputDynamics.solve_inputs(
                 out, ydd, toe, tau_toe, tau_nominal, cfg.output_damping
             )
-        return np.clip(tau, -self._limit, self._limit)
+        return np.minimum(np.maximum(tau, self._neg_limit), self._limit)
 
     def _speed_beyond_library(self) -> float:
         """Commanded speed minus the nearest speed the library has at the current incline."""
@@ -638,6 +637,10 @@ class WalkingController:
         self._mpc_countdown = 0
         self._mpc_correction = 0.0
         self._powers = alpha @ bernstein_to_power(alpha.shape[1] - 1)
+        k = np.arange(alpha.shape[1], dtype=float)
+        self._exponents = k
+        self._powers_d = self._powers[:, 1:] * k[1:]  # d/ds and d²/ds² of the power basis
+        self._powers_dd = self._powers[:, 2:] * (k[2:] * (k[2:] - 1.0))
         self._domain.mpc.reset_warm_start()
 
     def _damping(self, state: RobotState) -> dict[str, float]:
