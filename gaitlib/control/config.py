@@ -120,12 +120,14 @@ class WalkingConfig:
             (a surface change, a push) and are not integrated [m/s].
         speed_ladder_window_mps: The ladder's gait is the one nearest the command but at most
             this far from the last step's measured mean speed [m/s].
+        terrain_height_correction: Move the swing_foot_z target from the gait's slope onto the
+            estimated one (x · (tan θ_est − tan θ_gait), blended in over the step).
         lateral_placement: Move swing_foot_y to the foot-placement table's foothold.
         sagittal_placement_gain: Gain on the ALIP one-step foothold correction of
             swing_foot_x (0 disables the sagittal placement) [-].
         max_sagittal_offset_m: Bound on the sagittal foothold correction [m] (stepping onto a
-            0.5 m/s walkway needs one step 0.41–0.45 m short: at 0.25 the robot fell
-            backwards, measured).
+            0.5 m/s walkway needs one step 0.41–0.45 m short, onto a 0.8 m/s one 0.7 m: at
+            0.25 and 0.45 the robot fell backwards, measured).
         lateral_foothold_range_m: Allowed |swing_foot_y| at touchdown (min, max) [m].
         placement_freeze_phase: Footholds are held from this phase on [-].
         placement_filter_s: Time constant of the footholds' low-pass filter [s].
@@ -192,9 +194,10 @@ class WalkingConfig:
     max_speed_bias_mps: float = 0.3
     speed_integral_window_mps: float = 0.15
     speed_ladder_window_mps: float = 0.25
+    terrain_height_correction: bool = True
     lateral_placement: bool = True
     sagittal_placement_gain: float = 1.0
-    max_sagittal_offset_m: float = 0.45
+    max_sagittal_offset_m: float = 0.7
     lateral_foothold_range_m: tuple[float, float] = (0.08, 0.45)
     placement_freeze_phase: float = 0.8
     placement_filter_s: float = 0.02

@@ -377,6 +377,17 @@ class WalkingController:
         self._footholds.apply(
             domain, reduced, sc, T, y_end, dv, (yd, dyd, ddyd), st, nominal, slope
         )
+        if cfg.terrain_height_correction:
+            # The gait lands its swing foot on its own slope; on a steeper or shallower one
+            # (a band's gait, e.g. the 15° gait at 19.5°) move the height target onto the
+            # estimated slope, blended in over the step (measured without: touchdowns at
+            # s ≈ 0.85, the robot slowed and its footholds widened to the bound).
+            rise = math.tan(math.radians(self._gait.incline_deg)) - slope
+            w, dw, ddw = smoothstep(sc)
+            x, dx, ddx = yd[_X], dyd[_X], ddyd[_X]
+            yd[_Z] -= rise * x * w
+            dyd[_Z] -= rise * (dx * w + x * dw / T)
+            ddyd[_Z] -= rise * (ddx * w + 2 * dx * dw / T + x * ddw / T**2)
 
         e = out.y - yd
         de = out.dy - dyd
