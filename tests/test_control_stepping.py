@@ -158,3 +158,23 @@ def test_the_speed_ladder_follows_the_command_but_stays_near_the_measured_speed(
 def test_bad_stepping_settings_are_refused_naming_the_field(field, value):
     with pytest.raises(ConfigError, match=field):
         WalkingConfig(**{field: value})
+
+
+def _stance_moving(speed_mps: float):
+    return SimpleNamespace(stance_point_velocity_world_mps=np.array([speed_mps, 0.0, 0.0]))
+
+
+def test_a_stance_foot_on_a_faster_surface_raises_the_sagittal_bound_for_that_step(controller):
+    """The stance foot's mean speed over s ∈ [0.05, 0.25] is compared with the last step's: a
+    jump beyond surface_change_mps (onto a walkway) raises this step's bound; the same speed
+    keeps the normal one."""
+    cfg = controller.config
+    controller._surface_speed_mps = None
+    for speed, raised in ((0.0, False), (0.02, False), (0.8, True), (0.8, False)):
+        controller._footholds.reset()
+        controller._surface_window = [0.0, 0]
+        for s in np.linspace(0.0, 0.3, 61):
+            controller._watch_surface(_stance_moving(speed), float(s))
+        expected = cfg.surface_change_offset_m if raised else cfg.max_sagittal_offset_m
+        assert controller._footholds.sagittal_bound_m == expected
+    controller._surface_speed_mps = None

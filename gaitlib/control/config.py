@@ -126,8 +126,14 @@ class WalkingConfig:
         sagittal_placement_gain: Gain on the ALIP one-step foothold correction of
             swing_foot_x (0 disables the sagittal placement) [-].
         max_sagittal_offset_m: Bound on the sagittal foothold correction [m] (stepping onto a
-            0.5 m/s walkway needs one step 0.41–0.45 m short, onto a 0.8 m/s one 0.7 m: at
-            0.25 and 0.45 the robot fell backwards, measured).
+            0.5 m/s walkway needs one step 0.41–0.45 m short: at 0.25 the robot fell
+            backwards; at 0.7 the first steps after the weight shift overcorrected a 10 %
+            mass error into a fall, measured).
+        surface_change_offset_m: ... raised to this for a step whose stance foot moves
+            (s ∈ [0.05, 0.25]) more than ``surface_change_mps`` faster or slower than the last
+            step's did: a step onto a moving surface (onto a 0.8 m/s walkway the robot needs
+            one step 0.7 m short) [m].
+        surface_change_mps: Stance-foot speed change that marks a new surface [m/s].
         lateral_foothold_range_m: Allowed |swing_foot_y| at touchdown (min, max) [m].
         placement_freeze_phase: Footholds are held from this phase on [-].
         placement_filter_s: Time constant of the footholds' low-pass filter [s].
@@ -197,7 +203,9 @@ class WalkingConfig:
     terrain_height_correction: bool = True
     lateral_placement: bool = True
     sagittal_placement_gain: float = 1.0
-    max_sagittal_offset_m: float = 0.7
+    max_sagittal_offset_m: float = 0.45
+    surface_change_offset_m: float = 0.7
+    surface_change_mps: float = 0.2
     lateral_foothold_range_m: tuple[float, float] = (0.08, 0.45)
     placement_freeze_phase: float = 0.8
     placement_filter_s: float = 0.02
@@ -276,6 +284,10 @@ class WalkingConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ConfigError(name, value, "a finite number > 0 m/s")
+        for name in ("surface_change_offset_m", "surface_change_mps"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigError(name, value, "a finite number >= 0")
         if not (math.isfinite(self.max_sagittal_offset_m) and self.max_sagittal_offset_m >= 0):
             raise ConfigError("max_sagittal_offset_m", self.max_sagittal_offset_m, ">= 0 m")
         low, high = self.lateral_foothold_range_m

@@ -54,9 +54,11 @@ class FootholdPlanner:
         self.config = config
         self.offset_x_m = 0.0
         self.offset_y_m = 0.0
+        self.sagittal_bound_m = config.max_sagittal_offset_m
 
     def reset(self) -> None:
         self.offset_x_m = self.offset_y_m = 0.0
+        self.sagittal_bound_m = self.config.max_sagittal_offset_m
 
     def apply(
         self,
@@ -116,7 +118,7 @@ class FootholdPlanner:
                 offset = cfg.sagittal_placement_gain * sagittal_offset(
                     domain, reduced, s, T, speed_error_mps, nominal
                 )
-                bound = cfg.max_sagittal_offset_m
+                bound = self.sagittal_bound_m
                 offset = min(max(offset, -bound), bound) if math.isfinite(offset) else 0.0
                 self.offset_x_m += a * (offset - self.offset_x_m)
             status.sagittal_offset_m = self.offset_x_m

@@ -31,6 +31,8 @@ class ControllerStatus:
         alip_nominal: The gait's nominal values of the same at the current phase.
         heading_error_rad: Pelvis yaw minus the start heading [rad].
         speed_bias_mps: Integral correction added to the commanded speed [m/s].
+        surface_changes: Steps whose stance foot moved at another speed than the last's
+            (onto or off a moving surface; their sagittal bound is raised).
         fallbacks: Counts by kind: ``invalid_state``, ``tick_error``, ``mpc``, ``forced_step``,
             ``gait_missing``, ``placement``.
         last_fault: Description of the last fault, or ``None``.
@@ -51,6 +53,7 @@ class ControllerStatus:
     alip_nominal: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     heading_error_rad: float = 0.0
     speed_bias_mps: float = 0.0
+    surface_changes: int = 0
     fallbacks: dict[str, int] = field(default_factory=dict)
     last_fault: str | None = None
 

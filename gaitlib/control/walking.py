@@ -145,6 +145,7 @@ class WalkingController:
         self._kp = np.array(self.config.kp_per_s2)
         self._kd = np.array(self.config.kd_per_s)
         self._incline = 0.0
+        self._surface_speed_mps: float | None = None
         self._bands = self.config.gait_bands
         if self.config.nearest_incline:
             stored = sorted({g.incline_deg for g in self.gaits.values()})
@@ -251,6 +252,7 @@ class WalkingController:
                 out = None
         self._speed_bias_mps = 0.0
         self._last_step_speed_mps = None
+        self._surface_speed_mps = None
         self._reset_step(self.start_gait, "right", float(state.time_s), out)
         self._incline = 0.0
         self._launch = None
@@ -373,6 +375,7 @@ class WalkingController:
             nominal.L_lateral,
         )
         y_end = float(self._alpha[_Y, -1])
+        self._watch_surface(out, s)
         slope = math.tan(math.radians(st.incline_estimate_deg))
         self._footholds.apply(
             domain, reduced, sc, T, y_end, dv, (yd, dyd, ddyd), st, nominal, slope
@@ -434,6 +437,21 @@ class WalkingController:
                 out, ydd, toe, tau_toe, tau_nominal, cfg.output_damping
             )
         return np.minimum(np.maximum(tau, self._neg_limit), self._limit)
+
+    def _watch_surface(self, out: OutputState, s: float) -> None:
+        """Mean stance-foot speed over s ∈ [0.05, 0.25]; at s = 0.25 a change of more than
+        ``surface_change_mps`` from the last step's raises this step's sagittal bound."""
+        window = self._surface_window
+        if 0.05 <= s <= 0.25:
+            window[0] += float(out.stance_point_velocity_world_mps[0])
+            window[1] += 1
+        elif s > 0.25 and window[1] > 0:
+            speed = window[0] / window[1]
+            window[0] = window[1] = 0
+            previous, self._surface_speed_mps = self._surface_speed_mps, speed
+            if previous is not None and abs(speed - previous) > self.config.surface_change_mps:
+                self._footholds.sagittal_bound_m = self.config.surface_change_offset_m
+                self.status.surface_changes += 1
 
     def _speed_beyond_library(self) -> float:
         """Commanded speed minus the nearest speed the library has at the current incline."""
@@ -643,6 +661,7 @@ class WalkingController:
             alpha[:, 1] = out.y + out.dy * gait.step_duration_s / M
         self._alpha = alpha
         self._footholds.reset()
+        self._surface_window = [0.0, 0]
         self._step_speed = [0.0, 0, 0.0]
         self._step_start_command_mps = self._command_mps or 0.0
         self._mpc_countdown = 0
