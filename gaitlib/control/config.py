@@ -134,7 +134,10 @@ class WalkingConfig:
             step's did: a step onto a moving surface (onto a 0.8 m/s walkway the robot needs
             one step 0.7 m short) [m].
         surface_change_mps: Stance-foot speed change that marks a new surface [m/s].
-        lateral_foothold_range_m: Allowed |swing_foot_y| at touchdown (min, max) [m].
+        lateral_foothold_range_m: Allowed |swing_foot_y| at touchdown (min, max) [m]. The first
+            step after the weight shift ends with 3–5× the nominal lateral momentum and the
+            table asks for a 0.45–0.6 m foothold; capped at 0.45 it fell within 2 s under
+            sensor noise and with the robot 10 % lighter than the model (measured).
         placement_freeze_phase: Footholds are held from this phase on [-].
         placement_filter_s: Time constant of the footholds' low-pass filter [s].
         use_mpc: Stance toe torque from the ALIP MPC (else the nominal toe torque).
@@ -206,7 +209,7 @@ class WalkingConfig:
     max_sagittal_offset_m: float = 0.45
     surface_change_offset_m: float = 0.7
     surface_change_mps: float = 0.2
-    lateral_foothold_range_m: tuple[float, float] = (0.08, 0.45)
+    lateral_foothold_range_m: tuple[float, float] = (0.08, 0.6)
     placement_freeze_phase: float = 0.8
     placement_filter_s: float = 0.02
     use_mpc: bool = True
