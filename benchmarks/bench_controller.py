@@ -15,7 +15,7 @@ Usage::
 
     python benchmarks/bench_controller.py [LIBRARY.h5] [--seconds 4] [--parts]
 
-The library defaults to the first ``library/*.h5`` of the repository. The last line printed is
+The library defaults to ``library/walking.h5`` (else the first ``library/*.h5``). The last line printed is
 one JSON object (units in the keys).
 """
 
@@ -63,7 +63,8 @@ def main() -> None:
     args = parser.parse_args()
     library = args.library
     if library is None:
-        files = sorted((ROOT / "library").glob("*.h5"))
+        shipped = ROOT / "library" / "walking.h5"
+        files = [shipped] if shipped.is_file() else sorted((ROOT / "library").glob("*.h5"))
         if not files:
             raise SystemExit("no library given and none in library/; pass a library file")
         library = files[0]

@@ -62,9 +62,9 @@ def test_a_late_swing_foot_that_stopped_near_the_ground_is_a_touchdown(controlle
     controller._swing_spring_rad = 0.0
     assert controller._touched_down(_outputs(0.03, 0.0), 1.05)
     assert not controller._touched_down(_outputs(0.03, 0.0), 0.95)
-    assert not controller._touched_down(_outputs(0.2, 0.0), 1.05)
+    assert not controller._touched_down(_outputs(0.3, 0.0), 1.05)
     assert not controller._touched_down(_outputs(0.03, -0.3), 1.05)
-    assert controller._touched_down(_outputs(0.2, 0.0), controller.config.max_phase)
+    assert controller._touched_down(_outputs(0.3, 0.0), controller.config.max_phase)
 
 
 def test_the_speed_correction_integrates_the_step_mean_error_within_its_bound(controller):

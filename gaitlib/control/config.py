@@ -80,7 +80,9 @@ class WalkingConfig:
             deflected beyond this (it stays within 0.005 rad in late swing and passes 0.08 rad
             within a few ms of a touchdown, measured at 1.5 m/s) [rad].
         touchdown_stalled_height_m: ... or, 10 ms past s = 1, the swing foot no longer
-            descending (> −0.1 m/s) with its lower point within this of the expected ground [m].
+            descending (> −0.1 m/s) with its lower point within this of the expected ground
+            (stepping from flat ground onto a 20° belt the foot stands 0.1–0.15 m above the
+            flat estimate's ground; at 0.05 m two steps were forced and the robot fell) [m].
         max_phase: Phase at which the step is ended without a detected touchdown [-].
         late_descent_mps: Past s = 1 without a touchdown, the swing-foot height target keeps
             descending at this speed (held at its end value, the foot hovered until the
@@ -186,7 +188,7 @@ class WalkingConfig:
     touchdown_height_m: float = 0.01
     touchdown_spring_rad: float = 0.03
     touchdown_load_spring_rad: float = 0.03
-    touchdown_stalled_height_m: float = 0.05
+    touchdown_stalled_height_m: float = 0.2
     max_phase: float = 1.15
     late_descent_mps: float = 0.3
     gait_bands: tuple[GaitBand, ...] = field(default_factory=_paper_bands)
