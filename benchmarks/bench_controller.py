@@ -15,8 +15,8 @@ Usage::
 
     python benchmarks/bench_controller.py [LIBRARY.h5] [--seconds 4] [--parts]
 
-The library defaults to ``library/walking.h5`` (else the first ``library/*.h5``). The last line printed is
-one JSON object (units in the keys).
+The library defaults to ``library/walking.h5`` (else the first ``library/*.h5``). The last
+line printed is one JSON object (units in the keys).
 """
 
 from __future__ import annotations
