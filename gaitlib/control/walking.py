@@ -144,17 +144,13 @@ class WalkingController:
         self._joint_kd = np.tile(self.config.joint_kd_Nms_per_rad, 2)
         self._kp = np.array(self.config.kp_per_s2)
         self._kd = np.array(self.config.kd_per_s)
-        self._incline = 0.0
-        self._surface_speed_mps: float | None = None
         self._bands = self.config.gait_bands
         if self.config.nearest_incline:
             stored = sorted({g.incline_deg for g in self.gaits.values()})
             edges = [-90.0] + [(a + b) / 2 for a, b in itertools.pairwise(stored)]
             self._bands = tuple(GaitBand(e, i) for e, i in zip(edges, stored, strict=True))
         self._command_mps: float | None = None
-        self._speed_bias_mps = 0.0
-        self._last_step_speed_mps: float | None = None
-        self._step_speed = [0.0, 0, 0.0]  # sums of CoM speed and command over the step, ticks
+        self._forget_the_walk()
         self._footholds = FootholdPlanner(self.config)
         self.status = ControllerStatus()
         self.start_gait = self._nearest_gait(0.0)
@@ -250,11 +246,8 @@ class WalkingController:
                 out = self._outputs(*mapped, "right")
             except Exception:  # reset keeps going with the nominal start
                 out = None
-        self._speed_bias_mps = 0.0
-        self._last_step_speed_mps = None
-        self._surface_speed_mps = None
+        self._forget_the_walk()
         self._reset_step(self.start_gait, "right", float(state.time_s), out)
-        self._incline = 0.0
         self._launch = None
         if mapped is not None:
             x, y, z, w = mapped[0][3:7]
@@ -291,6 +284,15 @@ class WalkingController:
             return self._damping(state)
         motor = joint / self.gear_ratios
         return dict(zip(self.robot.actuator_names, motor.tolist(), strict=True))
+
+    def _forget_the_walk(self) -> None:
+        """Clear what the controller learns while walking (construction and ``reset``)."""
+        self._incline = 0.0
+        self._speed_bias_mps = 0.0
+        self._last_step_speed_mps: float | None = None
+        self._surface_speed_mps: float | None = None
+        self._swing_spring_rad = 0.0
+        self._step_speed = [0.0, 0, 0.0]  # sums of CoM speed and command over the step, ticks
 
     # --- the tick ---------------------------------------------------------------------------
     def _rigid(self, q: np.ndarray, v: np.ndarray, sides) -> None:
