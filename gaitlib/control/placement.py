@@ -52,9 +52,7 @@ class FootholdPlanner:
 
     def __init__(self, config: WalkingConfig) -> None:
         self.config = config
-        self.offset_x_m = 0.0
-        self.offset_y_m = 0.0
-        self.sagittal_bound_m = config.max_sagittal_offset_m
+        self.reset()
 
     def reset(self) -> None:
         self.offset_x_m = self.offset_y_m = 0.0

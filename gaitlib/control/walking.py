@@ -64,6 +64,7 @@ class _Plane:
 class _Reduced:
     sagittal: _Plane
     lateral: _Plane
+    forward_speed_mps: float  # CoM velocity along world x relative to the stance contact
 
 
 class WalkingController:
@@ -364,6 +365,10 @@ class WalkingController:
         reduced = self._reduced_state(
             q, v, out.stance_point_world_m, out.stance_point_velocity_world_mps
         )
+        if self._command_mps is not None:  # the step's means, for the speed integral
+            self._step_speed[0] += reduced.forward_speed_mps
+            self._step_speed[1] += 1
+            self._step_speed[2] += self._command_mps
         st.alip_state = (
             reduced.sagittal.theta_rad,
             reduced.sagittal.L,
@@ -529,10 +534,6 @@ class WalkingController:
         m = self._mass
         c = data.com[0]
         vc = momentum.linear / m - contact_velocity
-        if self._command_mps is not None:
-            self._step_speed[0] += float(vc[0])
-            self._step_speed[1] += 1
-            self._step_speed[2] += self._command_mps
         rho = c - contact
         k = momentum.angular
         # L about the contact = k_G + rho × m v_c
@@ -544,6 +545,7 @@ class WalkingController:
         return _Reduced(
             _Plane(math.atan2(rho_f, rho[2]), L_l, math.hypot(rho_f, rho[2])),
             _Plane(math.atan2(rho_l, rho[2]), -L_f, math.hypot(rho_l, rho[2])),
+            float(vc[0]),
         )
 
     def _touched_down(self, out: OutputState, s: float) -> bool:

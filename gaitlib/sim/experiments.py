@@ -14,13 +14,17 @@ direction to ``summary.md``.
 from __future__ import annotations
 
 import json
-import os
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from gaitlib.sim.pushes import PushSweep, PushSweepConfig, largest_survived_push
-from gaitlib.sim.runner import ANKLE_TORQUE_BAND_NM, run_scenario, simulate
+from gaitlib.sim.runner import (
+    ANKLE_TORQUE_BAND_NM,
+    run_scenario,
+    simulate,
+    write_text_atomic,
+)
 from gaitlib.sim.scenario import load_scenario
 
 # (group, scenario file stem) in the order of the paper's experiments.
@@ -181,7 +185,7 @@ def run_experiments(
             config=push_config,
             log=log,
         )
-        _write_atomic(out_dir / "push_sweep.json", json.dumps(sweep.to_dict(), indent=2))
+        write_text_atomic(out_dir / "push_sweep.json", json.dumps(sweep.to_dict(), indent=2))
         _write_summary(out_dir, rows, library, seed, sweep)
     return rows
 
@@ -215,12 +219,6 @@ def _push_lines(sweep: PushSweep) -> list[str]:
     return lines
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-
-
 def _write_summary(
     out_dir: Path, rows: list[ExperimentRow], library, seed: int, sweep: PushSweep | None = None
 ) -> None:
@@ -250,5 +248,5 @@ def _write_summary(
     if sweep is not None:
         lines += _push_lines(sweep)
     lines.append("")
-    _write_atomic(out_dir / "summary.md", "\n".join(lines))
-    _write_atomic(out_dir / "summary.json", json.dumps([asdict(r) for r in rows], indent=2))
+    write_text_atomic(out_dir / "summary.md", "\n".join(lines))
+    write_text_atomic(out_dir / "summary.json", json.dumps([asdict(r) for r in rows], indent=2))
