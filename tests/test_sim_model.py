@@ -314,3 +314,46 @@ def test_missing_or_invalid_mjcf_is_a_clear_model_error(tmp_path):
     bad.write_text("<mujoco><worldbody>")
     with pytest.raises(ModelError, match=r"bad\.xml"):
         load_mujoco_model(bad)
+
+
+def _sole_on_a_plane(cassie, *, pyramidal: bool) -> float:
+    """Yaw [rad] of a 34 kg block standing on the model's sole capsule after 1 s of a 10 N·m
+    yaw moment, with the model's contact options (or MuJoCo's pyramidal default, impratio 1)."""
+    m = cassie.model
+    sole = m.geom("left-sole")
+    opt = m.opt
+    elliptic = opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and not pyramidal
+    cone = "elliptic" if elliptic else "pyramidal"
+    impratio = 1.0 if pyramidal else float(opt.impratio)
+    half = float(sole.size[1])
+    friction = " ".join(str(float(f)) for f in sole.friction)
+    solref = " ".join(str(float(f)) for f in sole.solref)
+    xml = f"""<mujoco>
+      <option timestep="{opt.timestep}" cone="{cone}" impratio="{impratio}"/>
+      <worldbody>
+        <geom type="plane" size="0 0 1" condim="3" friction="1 0.005 0.0001"/>
+        <body pos="0 0 {float(sole.size[0]) + 0.001}">
+          <freejoint/>
+          <geom type="capsule" size="{float(sole.size[0])}" fromto="{-half} 0 0 {half} 0 0"
+                condim="{int(sole.condim[0])}" friction="{friction}" solref="{solref}" mass="34"/>
+        </body>
+      </worldbody>
+    </mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    for _ in range(round(0.2 / model.opt.timestep)):  # settle
+        mujoco.mj_step(model, data)
+    yaw0 = 2 * math.atan2(data.qpos[6], data.qpos[3])
+    data.xfrc_applied[1, 5] = 10.0  # below μ N half-length ≈ 30 N·m
+    for _ in range(round(1.0 / model.opt.timestep)):
+        mujoco.mj_step(model, data)
+    return abs(2 * math.atan2(data.qpos[6], data.qpos[3]) - yaw0)
+
+
+def test_a_loaded_sole_holds_a_yaw_moment_below_its_friction_limit(cassie):
+    """The model's elliptic cones, impratio and torsional friction keep a loaded sole from
+    creeping (MuJoCo's pyramidal default at impratio 1 lets the same sole turn, shown too)."""
+    held = _sole_on_a_plane(cassie, pyramidal=False)
+    crept = _sole_on_a_plane(cassie, pyramidal=True)
+    assert held < 0.005, held
+    assert crept > 20 * held and crept > 0.01, (held, crept)

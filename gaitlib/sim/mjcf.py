@@ -61,6 +61,9 @@ from gaitlib.sim.names import (
 MJCF_FILE = "cassie_mujoco.xml"
 TIMESTEP_S = 0.0005  # the robot's 2 kHz control rate
 FOOT_FRICTION = 1.0  # [-] sliding friction of the sole; MuJoCo uses the max of the pair
+FOOT_SPIN_FRICTION_M = 0.02
+FRICTION_CONE = "elliptic"
+FRICTION_IMPRATIO = 100.0
 # Soft-constraint parameters (MuJoCo solref: time constant [s], damping ratio). Stiffer than
 # MuJoCo's default 0.02 s so that the rods stay within 1 mm of their length under load.
 CONTACT_SOLREF = (0.005, 1.0)
@@ -354,7 +357,8 @@ class _Builder:
             "-->",
             '<mujoco model="cassie">',
             '  <compiler angle="radian" autolimits="true"/>',
-            f'  <option timestep="{_num(TIMESTEP_S)}"/>',
+            f'  <option timestep="{_num(TIMESTEP_S)}" cone="{FRICTION_CONE}" '
+            f'impratio="{_num(FRICTION_IMPRATIO)}"/>',
             "  <default>",
             f'    <geom contype="0" conaffinity="0" condim="3" solref="{_vec(CONTACT_SOLREF)}"/>',
             f'    <equality solref="{_vec(EQUALITY_SOLREF)}" solimp="{_vec(EQUALITY_SOLIMP)}"/>',
@@ -377,7 +381,8 @@ class _Builder:
                 "      </default>",
                 f'      <default class="sole-{side}">',
                 f'        <geom contype="{bit}" conaffinity="{ground | other}" '
-                f'friction="{_num(FOOT_FRICTION)} 0.005 0.0001" rgba="0.2 0.6 0.9 1"/>',
+                f'condim="4" friction="{_num(FOOT_FRICTION)} {_num(FOOT_SPIN_FRICTION_M)} 0.0001" '
+                'rgba="0.2 0.6 0.9 1"/>',
                 "      </default>",
             ]
         out += ["    </default>", "  </default>", "", "  <asset>"]

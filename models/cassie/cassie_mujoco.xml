@@ -8,7 +8,7 @@
 -->
 <mujoco model="cassie">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.0005"/>
+  <option timestep="0.0005" cone="elliptic" impratio="100"/>
   <default>
     <geom contype="0" conaffinity="0" condim="3" solref="0.005 1"/>
     <equality solref="0.002 1" solimp="0.95 0.99 0.001"/>
@@ -25,13 +25,13 @@
         <geom contype="2" conaffinity="5"/>
       </default>
       <default class="sole-left">
-        <geom contype="2" conaffinity="5" friction="1 0.005 0.0001" rgba="0.2 0.6 0.9 1"/>
+        <geom contype="2" conaffinity="5" condim="4" friction="1 0.02 0.0001" rgba="0.2 0.6 0.9 1"/>
       </default>
       <default class="collision-right">
         <geom contype="4" conaffinity="3"/>
       </default>
       <default class="sole-right">
-        <geom contype="4" conaffinity="3" friction="1 0.005 0.0001" rgba="0.2 0.6 0.9 1"/>
+        <geom contype="4" conaffinity="3" condim="4" friction="1 0.02 0.0001" rgba="0.2 0.6 0.9 1"/>
       </default>
     </default>
   </default>
