@@ -178,3 +178,24 @@ def test_a_stance_foot_on_a_faster_surface_raises_the_sagittal_bound_for_that_st
         expected = cfg.surface_change_offset_m if raised else cfg.max_sagittal_offset_m
         assert controller._footholds.sagittal_bound_m == expected
     controller._surface_speed_mps = None
+
+
+@pytest.mark.parametrize("incline_deg", [0.0, 15.0])
+def test_the_measured_forward_speed_is_along_the_estimated_slope(controller, robot, incline_deg):
+    """A rigid robot moving at 1 m/s up a 15° slope reads 1 m/s on the 15° estimate (the
+    command's and the gaits' convention), and its cos 15° horizontal part on a flat one."""
+    from gaitlib.model.cassie import standing_configuration
+
+    q = robot.to_pinocchio_q(standing_configuration(robot))
+    q[3:7] = (0.0, 0.0, 0.0, 1.0)  # level pelvis: its local velocity is the world velocity
+    v = np.zeros(robot.pinocchio.nv)
+    slope = np.radians(15.0)
+    v[0], v[2] = np.cos(slope), np.sin(slope)
+    saved = controller._incline
+    try:
+        controller._incline = incline_deg
+        reduced = controller._reduced_state(q, v, np.zeros(3), np.zeros(3))
+    finally:
+        controller._incline = saved
+    expected = 1.0 if incline_deg == 15.0 else np.cos(slope)
+    assert reduced.forward_speed_mps == pytest.approx(expected, abs=1e-9)

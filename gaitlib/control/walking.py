@@ -64,7 +64,7 @@ class _Plane:
 class _Reduced:
     sagittal: _Plane
     lateral: _Plane
-    forward_speed_mps: float  # CoM velocity along world x relative to the stance contact
+    forward_speed_mps: float  # CoM velocity along the slope relative to the stance contact
 
 
 class WalkingController:
@@ -542,10 +542,14 @@ class WalkingController:
         fx, fy = 1.0, 0.0
         rho_f, rho_l = rho[0] * fx + rho[1] * fy, -rho[0] * fy + rho[1] * fx
         L_f, L_l = Lx * fx + Ly * fy, -Lx * fy + Ly * fx
+        # Forward speed along the estimated slope, as the command and the gaits' speeds are
+        # meant: the horizontal component alone read cos(incline) slow, the speed integral
+        # made up the 3-6 % and the robot walked off the front of a 15-20° belt (measured).
+        slope = math.radians(self._incline)
         return _Reduced(
             _Plane(math.atan2(rho_f, rho[2]), L_l, math.hypot(rho_f, rho[2])),
             _Plane(math.atan2(rho_l, rho[2]), -L_f, math.hypot(rho_l, rho[2])),
-            float(vc[0]),
+            float(vc[0] * math.cos(slope) + vc[2] * math.sin(slope)),
         )
 
     def _touched_down(self, out: OutputState, s: float) -> bool:
