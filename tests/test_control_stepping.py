@@ -199,3 +199,31 @@ def test_the_measured_forward_speed_is_along_the_estimated_slope(controller, rob
         controller._incline = saved
     expected = 1.0 if incline_deg == 15.0 else np.cos(slope)
     assert reduced.forward_speed_mps == pytest.approx(expected, abs=1e-9)
+
+
+def test_the_swing_foot_is_aimed_by_its_own_heading_less_its_hip_yaw_tracking_error(controller):
+    """A swing sole 0.1 rad off the heading with its hip yaw on target turns the swing hip-yaw
+    target by 0.1 rad (full at s = 1, none at s = 0); the same error explained by the hip-yaw
+    joint lagging its target changes nothing; a level pelvis on its heading leaves the stance
+    hip yaw alone."""
+    q = np.zeros(21)
+    q[6] = 1.0  # identity base quaternion (x y z w): pelvis yaw 0 = the start heading
+    nominal = SimpleNamespace(pelvis_yaw_rad=0.0, swing_heading_rad=0.0)
+    swing = "left" if controller._stance == "right" else "right"
+    axis = controller._hip_yaw_up[swing]
+    saved = controller._heading_rad
+    try:
+        controller._heading_rad = 0.0
+        for s, share in ((0.0, 0.0), (1.0, 1.0)):
+            yd = np.zeros(9)
+            out = SimpleNamespace(swing_heading_rad=0.1, y=np.zeros(9))
+            controller._heading_correction(q, s, yd, nominal, out)
+            assert yd[2] == 0.0
+            assert yd[3] == pytest.approx(-axis * 0.1 * share)
+        yd = np.zeros(9)
+        out = SimpleNamespace(swing_heading_rad=0.1, y=np.zeros(9))
+        out.y[3] = axis * 0.1  # the joint is 0.1 rad past its target: that is the error
+        controller._heading_correction(q, 1.0, yd, nominal, out)
+        assert yd[3] == pytest.approx(0.0, abs=1e-12)
+    finally:
+        controller._heading_rad = saved

@@ -117,9 +117,12 @@ class WalkingConfig:
             1.7 m back on a 1.5 m/s belt in 30 s (measured). Steps during which the command
             changed by more than 0.05 m/s do not count (integrating the lag behind a belt
             ramp wound it up to +0.23 m/s and the robot overran 2 m/s, measured) (0: off) [-].
-        max_speed_bias_mps: Bound on that correction [m/s].
+        max_speed_bias_mps: Bound on that correction [m/s]: 0.3 stopped short on 8° at
+            2.0 m/s, where the fastest gait walks ~0.2 m/s slow in MuJoCo and the robot drifted
+            off the back of the belt (measured).
         speed_integral_window_mps: Steps whose mean speed error exceeds this are transients
-            (a surface change, a push) and are not integrated [m/s].
+            (a surface change, a push) and are not integrated [m/s] (0.15 also froze the
+            integral at that 0.2 m/s deficit, measured).
         speed_ladder_window_mps: The ladder's gait is the one nearest the command but at most
             this far from the last step's measured mean speed [m/s].
         terrain_height_correction: Move the swing_foot_z target from the gait's slope onto the
@@ -202,8 +205,8 @@ class WalkingConfig:
     interpolation_step_deg: float = 1.0
     incline_filter_s: float = 0.15
     speed_integral_gain: float = 0.3
-    max_speed_bias_mps: float = 0.3
-    speed_integral_window_mps: float = 0.15
+    max_speed_bias_mps: float = 0.5
+    speed_integral_window_mps: float = 0.3
     speed_ladder_window_mps: float = 0.25
     terrain_height_correction: bool = True
     lateral_placement: bool = True

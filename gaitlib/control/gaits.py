@@ -136,6 +136,7 @@ class ControlDomain:
         mpc: The built ankle-torque MPC of this stance.
         placement: Lateral foot-placement table of this stance.
         yaw_samples_rad: Pelvis yaw at the samples [rad].
+        swing_heading_samples_rad: Heading of the swing contact frame at the samples [rad].
     """
 
     stance: str
@@ -148,6 +149,7 @@ class ControlDomain:
     mpc: AnkleTorqueMPC
     placement: FootPlacementTable
     yaw_samples_rad: np.ndarray
+    swing_heading_samples_rad: np.ndarray
 
     def __post_init__(self) -> None:
         sag, lat = self.sagittal, self.lateral
@@ -162,6 +164,7 @@ class ControlDomain:
                 lat.theta_rad,
                 lat.L,
                 self.yaw_samples_rad,
+                self.swing_heading_samples_rad,
             ]
         )
         self._rows = list(self._packed)  # per-sample rows (views): no indexing per tick
@@ -192,6 +195,7 @@ class NominalSample:
         theta_sagittal_rad, L_sagittal, r_sagittal_m, u_sagittal_nm: Sagittal ALIP values.
         theta_lateral_rad, L_lateral: Lateral ALIP values.
         pelvis_yaw_rad: The gait's pelvis yaw (it sways with the hip yaws) [rad].
+        swing_heading_rad: The gait's swing-foot heading [rad].
     """
 
     tau: np.ndarray
@@ -202,6 +206,7 @@ class NominalSample:
     theta_lateral_rad: float
     L_lateral: float
     pelvis_yaw_rad: float
+    swing_heading_rad: float
 
 
 @dataclass(eq=False)
@@ -261,7 +266,9 @@ def _control_domain(domain, stance, T, robot, mpc_config, gait) -> ControlDomain
     t = np.asarray(domain.t, dtype=float)
     s = (t - t[0]) / (t[-1] - t[0])
     extras = domain.extras
-    R = _contact_rotations(robot, np.asarray(domain.q, dtype=float), domain.contact_frame)
+    q = np.asarray(domain.q, dtype=float)
+    R = _contact_rotations(robot, q, domain.contact_frame)
+    R_swing = _contact_rotations(robot, q, _other_foot(domain.contact_frame, stance))
     wrench = np.asarray(domain.wrench, dtype=float)
     # Ground moment about the contact point, world y: the sagittal ALIP input u*.
     u_sagittal = np.einsum("nij,nj->ni", R, wrench[:, 3:6])[:, 1]
@@ -295,7 +302,8 @@ def _control_domain(domain, stance, T, robot, mpc_config, gait) -> ControlDomain
         stance=stance,
         alpha=alpha,
         mean_height_m=float(np.mean(steps[Plane.SAGITTAL].r_m)),
-        yaw_samples_rad=_pelvis_yaw(np.asarray(domain.q, dtype=float)),
+        yaw_samples_rad=_pelvis_yaw(q),
+        swing_heading_samples_rad=np.unwrap(np.arctan2(R_swing[:, 1, 0], R_swing[:, 0, 0])),
         phase_samples=s,
         tau_samples=np.asarray(domain.tau, dtype=float),
         sagittal=steps[Plane.SAGITTAL],
@@ -303,6 +311,14 @@ def _control_domain(domain, stance, T, robot, mpc_config, gait) -> ControlDomain
         mpc=mpc,
         placement=placement,
     )
+
+
+def _other_foot(frame: str, stance: str) -> str:
+    """The swing foot's contact frame: ``frame`` with the stance side swapped."""
+    swing = "left" if stance == "right" else "right"
+    if not frame.startswith(stance):
+        raise GaitlibError(f"contact frame {frame!r} does not name the {stance} stance")
+    return swing + frame[len(stance) :]
 
 
 def _pelvis_yaw(q: np.ndarray) -> np.ndarray:

@@ -85,6 +85,8 @@ class OutputState:
         stance_rotation: Stance contact frame orientation in the world (3 × 3).
         com_world_m: Centre of mass (3,) [m].
         stance_pitch_rate_radps: Stance contact frame's angular rate about its y axis [rad/s].
+        swing_heading_rad: Heading (yaw of the horizontal part of the x axis) of the swing
+            contact frame in the world [rad].
     """
 
     y: np.ndarray
@@ -104,6 +106,7 @@ class OutputState:
     stance_rotation: np.ndarray
     com_world_m: np.ndarray
     stance_pitch_rate_radps: float = 0.0
+    swing_heading_rad: float = 0.0
 
     @cached_property
     def joint_map(self) -> np.ndarray:
@@ -356,6 +359,7 @@ class OutputDynamics:
             "stance_rotation": R_st,
             "com_world_m": com,
             "stance_pitch_rate_radps": float(Js_local[4] @ v),
+            "swing_heading_rad": math.atan2(x1, x0),
         }
         if not dynamics:
             return OutputState(A=None, b=None, **common)

@@ -38,6 +38,7 @@ from gaitlib.control.gaits import (
     ControlDomain,
     ControlGait,
     LibraryRefusedError,
+    NominalSample,
     bernstein_to_power,
 )
 from gaitlib.control.interface import RobotState
@@ -51,6 +52,11 @@ from gaitlib.model.cassie import CassieModel, load_cassie, standing_configuratio
 __all__ = ["ControllerStatus", "WalkingController"]
 
 _X, _Y, _Z = 5, 6, 7  # swing foot output rows
+
+
+def _wrap(angle: float) -> float:
+    """``angle`` wrapped to [-π, π) [rad]."""
+    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 @dataclass(frozen=True)
@@ -361,7 +367,7 @@ class WalkingController:
         nominal = domain.nominal(sc)
         target = self._target_mps()
         dv = 0.0 if target is None else target - self._gait.speed_mps
-        self._heading_correction(q, sc, yd, nominal.pelvis_yaw_rad)
+        self._heading_correction(q, sc, yd, nominal, out)
         reduced = self._reduced_state(
             q, v, out.stance_point_world_m, out.stance_point_velocity_world_mps
         )
@@ -494,23 +500,35 @@ class WalkingController:
         self._speed_bias_mps = min(max(bias, -bound), bound)
         self.status.speed_bias_mps = self._speed_bias_mps
 
-    def _heading_correction(self, q: np.ndarray, s: float, yd: np.ndarray, sway: float) -> None:
-        """Turn the pelvis back to the start heading (plus the gait's own yaw sway ``sway``)
-        with the stance hip yaw, and land the swing foot along it (the nine outputs leave the
-        heading free: without this the walking direction drifted until the robot walked
-        0.5 m/s sideways after 25 steps, measured)."""
+    def _heading_correction(
+        self, q: np.ndarray, s: float, yd: np.ndarray, nominal: NominalSample, out: OutputState
+    ) -> None:
+        """Turn the pelvis back to the start heading (plus the gait's own yaw sway) with the
+        stance hip yaw, and land the swing foot along it (the nine outputs leave the heading
+        free: without this the walking direction drifted until the robot walked 0.5 m/s
+        sideways after 25 steps, measured).
+
+        The swing hip-yaw target is corrected by the swing sole's own heading error, less the
+        part the hip-yaw joint's tracking error explains: what remains is the pelvis yaw error
+        plus the yaw the hip roll and pitch give the foot (large on a slope, where the foot
+        is pitched: aiming by the pelvis alone, the feet landed 0.1-0.2 rad toed out at
+        1.3-1.5 m/s on 15-20°, and the lateral footholds widened to their bound, measured)."""
         gain = self.config.heading_gain
         if gain <= 0.0:
             return
         x, y, z, w = q[3:7]
         yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-        error = (yaw - self._heading_rad - sway + math.pi) % (2 * math.pi) - math.pi
+        error = _wrap(yaw - self._heading_rad - nominal.pelvis_yaw_rad)
         error = min(max(error, -0.3), 0.3)
         swing = "left" if self._stance == "right" else "right"
         # stance foot fixed: pelvis yaw = foot yaw − axis_z · q_stance_yaw
         yd[2] += gain * self._hip_yaw_up[self._stance] * error
-        # swing foot yaw = pelvis yaw + axis_z · q_swing_yaw → aim it at the start heading
-        yd[3] -= gain * self._hip_yaw_up[swing] * error * smoothstep(s)[0]
+        # swing foot heading ≈ (pelvis yaw, hip roll and pitch) + axis_z · q_swing_yaw
+        axis = self._hip_yaw_up[swing]
+        foot = _wrap(out.swing_heading_rad - self._heading_rad - nominal.swing_heading_rad)
+        foot -= axis * (float(out.y[3]) - float(yd[3]))
+        foot = min(max(foot, -0.3), 0.3)
+        yd[3] -= gain * axis * foot * smoothstep(s)[0]
         self.status.heading_error_rad = error
 
     def _outputs(self, q: np.ndarray, v: np.ndarray, stance: str) -> OutputState:
