@@ -78,8 +78,10 @@ def test_a_box_on_a_moving_belt_is_carried_at_the_belt_speed(cassie, kind, sign)
     _, speeds = _run_box(cassie, _scenario(belt), start, 2.5)
     settled = [v for t, v in speeds if t > 1.8]
     assert np.mean(settled) == pytest.approx(sign * 1.2, rel=0.02)
-    early = [v for t, v in speeds if t < 0.3]
-    assert max(abs(v) for v in early) < 1e-3  # at rest before the belt starts
+    # At rest before the belt starts, once landed: the box drops 1 cm onto the belt at ~0.05 s
+    # and (elliptic cones) the landing leaves it 7 mm/s for a few ms, gone by 0.1 s.
+    early = [v for t, v in speeds if 0.15 < t < 0.3]
+    assert max(abs(v) for v in early) < 1e-3
 
 
 def test_surfaces_are_where_the_scenario_says(cassie):
