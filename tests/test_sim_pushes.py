@@ -201,3 +201,21 @@ def test_bad_sweep_settings_are_refused_naming_the_field(kwargs, field):
     with pytest.raises(ConfigError) as info:
         PushSweepConfig(**kwargs)
     assert info.value.field == field
+
+
+def test_a_rerun_removes_the_run_folders_of_an_earlier_sweep_it_did_not_visit(tmp_path):
+    """Folders named like a run that this sweep did not produce are removed; the baseline, the
+    visited runs and anything not named like a run are kept."""
+    out = tmp_path / "pushes"
+    for name in ("forward_87.5N", "left_1000N", "baseline", "notes", "forward_200N"):
+        (out / name).mkdir(parents=True)
+
+    def run(scenario, out_dir: Path) -> dict:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        return _FakeRobot({d: 50.0 for d in PushDirection})(scenario, out_dir)
+
+    scenario = load_scenario(RECIPES / "robust_pushes.toml")
+    largest_survived_push(scenario, "walking", out, config=FIXED, run=run, log=lambda _: None)
+    names = {p.name for p in out.iterdir()}
+    assert "forward_87.5N" not in names and "left_1000N" not in names
+    assert {"baseline", "notes", "forward_200N"} <= names

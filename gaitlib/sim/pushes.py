@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import csv
 import math
+import re
+import shutil
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from enum import Enum
@@ -369,16 +371,17 @@ def largest_survived_push(
     )
 
     results = []
+    visited: set[str] = set()
     for direction in config.directions:
 
         def trial(force_N: float, direction: PushDirection = direction) -> PushTrial:
             push = Push(
                 push_time_s, config.push_duration_s, tuple(force_N * u for u in direction.unit)
             )
-            metrics = run(
-                replace(scenario, pushes=(push,), duration_s=duration_s),
-                out_dir / f"{direction.value}_{force_N:g}N",
-            )
+            folder = f"{direction.value}_{force_N:g}N"
+            visited.add(folder)
+            pushed = replace(scenario, pushes=(push,), duration_s=duration_s)
+            metrics = run(pushed, out_dir / folder)
             fell = bool(metrics["fell"])
             log(f"  {direction.value} {force_N:g} N: {'fell' if fell else 'survived'}")
             return PushTrial(force_N, fell, metrics.get("fall_time_s") if fell else None)
@@ -395,6 +398,7 @@ def largest_survived_push(
                 trials=trials,
             )
         )
+    _remove_stale_runs(Path(out_dir), visited)
     steps = baseline.get("steps_taken")
     return PushSweep(
         scenario=scenario.name,
@@ -403,3 +407,18 @@ def largest_survived_push(
         results=tuple(results),
         baseline_steps=int(steps) if steps is not None else None,
     )
+
+
+_DIRECTIONS = "|".join(d.value for d in PushDirection)
+_RUN_FOLDER = re.compile(rf"^({_DIRECTIONS})_[0-9.]+N$")
+
+
+def _remove_stale_runs(out_dir: Path, visited: set[str]) -> None:
+    """Delete push-run folders of an earlier sweep in ``out_dir`` that this one did not visit
+    (a rerun that bisects to other forces left them beside the new ones). Only folders named
+    like a run (``{direction}_{force}N``) are touched."""
+    if not out_dir.is_dir():
+        return
+    for child in out_dir.iterdir():
+        if child.is_dir() and _RUN_FOLDER.match(child.name) and child.name not in visited:
+            shutil.rmtree(child)
