@@ -289,6 +289,10 @@ def _control_domain(domain, stance, T, robot, mpc_config, gait) -> ControlDomain
             mass_kg=mass_kg,
             step_vector_m=(float(end[horizontal]), float(end[7])),
         )
+    # The MPC's ±23 N·m bounds u = the ground moment about the contact point (it keeps the
+    # centre of pressure on the sole), not the toe motor torque, which the tick clips on its
+    # own. Bounding the toe torque instead (u* = the nominal toe torque's moment, 10-19 N·m
+    # less than the gait's ground moment on 15-20°) rolled feet and failed 10 of 22 rows.
     mpc = AnkleTorqueMPC(mpc_config)
     mpc.build(steps[Plane.SAGITTAL])
     table_arrays = getattr(gait, "tables", {}).get(f"{PLACEMENT_TABLE}_{stance}")
