@@ -267,8 +267,9 @@ def _control_domain(domain, stance, T, robot, mpc_config, gait) -> ControlDomain
     s = (t - t[0]) / (t[-1] - t[0])
     extras = domain.extras
     q = np.asarray(domain.q, dtype=float)
-    R = _contact_rotations(robot, q, domain.contact_frame)
-    R_swing = _contact_rotations(robot, q, _other_foot(domain.contact_frame, stance))
+    R, R_swing = _frame_rotations(
+        robot, q, (domain.contact_frame, _other_foot(domain.contact_frame, stance))
+    )
     wrench = np.asarray(domain.wrench, dtype=float)
     # Ground moment about the contact point, world y: the sagittal ALIP input u*.
     u_sagittal = np.einsum("nij,nj->ni", R, wrench[:, 3:6])[:, 1]
@@ -331,13 +332,14 @@ def _pelvis_yaw(q: np.ndarray) -> np.ndarray:
     return np.unwrap(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
 
 
-def _contact_rotations(robot: CassieModel, q: np.ndarray, frame: str) -> np.ndarray:
-    """World orientation (N × 3 × 3) of ``frame`` at the configurations ``q`` (N × 21)."""
+def _frame_rotations(robot: CassieModel, q: np.ndarray, frames: tuple[str, ...]) -> np.ndarray:
+    """World orientation of each of ``frames`` at the configurations ``q`` (N × 21), one
+    forward-kinematics pass per configuration: shape (len(frames), N, 3, 3)."""
     model = robot.pinocchio
     data = model.createData()
-    fid = model.getFrameId(frame)
+    fids = [model.getFrameId(frame) for frame in frames]
     rotations = []
     for qk in q:
         pin.framesForwardKinematics(model, data, qk)
-        rotations.append(data.oMf[fid].rotation.copy())
-    return np.array(rotations)
+        rotations.append([data.oMf[fid].rotation.copy() for fid in fids])
+    return np.array(rotations).transpose(1, 0, 2, 3)

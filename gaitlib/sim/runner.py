@@ -324,7 +324,7 @@ def run_scenario(
         # Along the surface, as commands and gait speeds are meant (horizontal alone reads
         # cos(incline) slow: 6 % on 20°).
         slope = surface.incline_rad(t)
-        v_surface = surface.velocity_x(t) / math.cos(slope)
+        v_surface = surface.velocity_along(t)
         v_rel = float(d.qvel[0]) * math.cos(slope) + float(d.qvel[2]) * math.sin(slope) - v_surface
         log.distance[surface.name] = log.distance.get(surface.name, 0.0) + v_rel * dt
         log.time_on[surface.name] = log.time_on.get(surface.name, 0.0) + dt

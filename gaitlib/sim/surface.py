@@ -149,8 +149,12 @@ class Surface:
         """Surface height at world ``x`` and time ``t`` [m] (extrapolated beyond its ends)."""
         return self.height_m + (x - self.pivot_x_m) * math.tan(self.incline_rad(t))
 
-    def velocity_x(self, t: float) -> float:
-        """World-x velocity of the belt surface [m/s] (0 for ground)."""
+    def velocity_along(self, t: float) -> float:
+        """Velocity of the belt surface along itself, signed like world x [m/s] (0 for ground)."""
         if not self.moving:
             return 0.0
-        return self.direction * self.speed_mps.value(t) * math.cos(self.incline_rad(t))
+        return self.direction * self.speed_mps.value(t)
+
+    def velocity_x(self, t: float) -> float:
+        """World-x velocity of the belt surface [m/s] (0 for ground)."""
+        return self.velocity_along(t) * math.cos(self.incline_rad(t))
