@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import timeit
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -225,3 +226,33 @@ def test_table_query_takes_under_five_microseconds(table):
     number = 2000
     runs = timeit.repeat(lambda: table.query(0.123, -0.13, 1.2), number=number, repeat=7)
     assert min(runs) / number < 5e-6
+
+
+_SHIPPED = Path(__file__).resolve().parents[1] / "library" / "walking.h5"
+
+
+@pytest.mark.skipif(not _SHIPPED.exists(), reason="no shipped gait library")
+def test_on_a_steep_gait_the_law_returns_the_gaits_own_foothold_from_its_own_state():
+    """On the shipped 20° / 1.5 m/s gait the next foothold is 0.21 m above the stance foot. From
+    the gait's own state at touchdown the law, which by default takes that rise from the
+    nominal step, asks for the gait's own foothold (within 1 cm); ignoring the rise it asks
+    for one 5 cm wider (the impact map then places the CoM 0.21 m too high over the new foot).
+    A law that missed the rise widened the footholds to their bound in MuJoCo at 1.3 m/s."""
+    from gaitlib.alip import MPCConfig
+    from gaitlib.control.gaits import ControlGait
+    from gaitlib.library import GaitLibrary
+    from gaitlib.model.cassie import load_cassie
+
+    library = GaitLibrary.open(_SHIPPED)
+    gait_id = next(g for g in library.gait_ids if "20.0deg_speed_1.50" in g)
+    gait = ControlGait.from_gait(library.gait(gait_id), gait_id, load_cassie(), MPCConfig())
+    for stance, domain in gait.domains.items():
+        lateral = domain.lateral
+        assert lateral.step_vector_m[1] == pytest.approx(0.205, abs=0.01)
+        start = (lateral.step_duration_s, float(lateral.theta_rad[0]), float(lateral.L[0]))
+        nominal_foot = lateral.step_vector_m[0]
+        y_rise = LateralFootPlacement(lateral).solve(*start).y_des_m
+        flat = LateralFootPlacement(lateral, FootPlacementConfig(step_height_m=0.0))
+        y_flat = flat.solve(*start).y_des_m
+        assert abs(y_rise - nominal_foot) < 0.01, stance
+        assert abs(y_flat) - abs(nominal_foot) > 0.05, stance

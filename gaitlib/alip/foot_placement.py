@@ -84,7 +84,9 @@ class FootPlacementConfig:
             the laws of the two stance legs are exact mirror images.
         target: Regulate L or θ_c at the end of the next step.
         step_height_m: Height of the next foothold above the stance foot, the P_z of the step
-            vector [m] (0 on flat ground).
+            vector [m]; ``None`` (default) takes the nominal step's own P_z
+            (``NominalStep.step_vector_m[1]``: 0 on flat ground, 0.21 m for the 20° gait at
+            1.5 m/s).
         refinements: Secant iterations after the paper's single interpolation (0 = the paper).
             Each one predicts the last foothold and re-interpolates through the two latest
             points, removing the error from the curvature of the prediction in y.
@@ -93,7 +95,7 @@ class FootPlacementConfig:
     dt_s: float = 1e-3
     candidate_offset_m: float = 0.01
     target: PlacementTarget = PlacementTarget.ANGULAR_MOMENTUM
-    step_height_m: float = 0.0
+    step_height_m: float | None = None
     refinements: int = 0
 
     def __post_init__(self) -> None:
@@ -105,7 +107,8 @@ class FootPlacementConfig:
             raise ConfigError("candidate_offset_m", offset, "|δ| in [1e-5, 0.1] m")
         if not isinstance(self.target, PlacementTarget):
             raise ConfigError("target", self.target, "a PlacementTarget member")
-        if not (math.isfinite(self.step_height_m) and abs(self.step_height_m) <= 0.5):
+        height = self.step_height_m
+        if height is not None and not (math.isfinite(height) and abs(height) <= 0.5):
             raise ConfigError("step_height_m", self.step_height_m, "a number in [-0.5, 0.5] m")
         if not (isinstance(self.refinements, int) and 0 <= self.refinements <= 10):
             raise ConfigError("refinements", self.refinements, "an integer in [0, 10]")
@@ -159,6 +162,8 @@ class LateralFootPlacement:
             raise ConfigError("target_value", target_value, "a finite number")
         self.target_value = float(target_value)
         self.nominal_foot_m = float(nominal.step_vector_m[0])
+        height = config.step_height_m
+        self.step_height_m = float(nominal.step_vector_m[1] if height is None else height)
         self._height = nominal.height
         self._r_end = float(self._height.r(1.0))
         self._rdot_end = float(self._height.rdot(1.0))
@@ -211,7 +216,7 @@ class LateralFootPlacement:
             L_minus,
             self._r_end,
             self._rdot_end,
-            (y_foot_m, self.config.step_height_m),
+            (y_foot_m, self.step_height_m),
             self.mass_kg,
         )
         theta_plus, L_plus = after.theta_rad, after.L
