@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 import shutil
 
+import mujoco
+
 from gaitlib.cli import build_parser
 from gaitlib.sim import experiments
 from gaitlib.sim.experiments import (
@@ -34,6 +36,7 @@ def test_experiments_write_a_summary_row_per_scenario_with_its_verdict(tmp_path)
     assert rows[0].passed and not rows[0].fell
     summary = (tmp_path / "results" / "summary.md").read_text()
     assert "| 5 moving walkway | walkway_0.5mps | paper bands | pass |" in summary
+    assert f"MuJoCo {mujoco.__version__}" in summary  # results depend on the release
     data = json.loads((tmp_path / "results" / "summary.json").read_text())
     assert data[0]["scenario"] == "walkway_0.5mps"
     assert (tmp_path / "results" / "walkway_0.5mps" / "metrics.json").is_file()

@@ -219,6 +219,21 @@ def _push_lines(sweep: PushSweep) -> list[str]:
     return lines
 
 
+def _versions() -> str:
+    """gaitlib, MuJoCo, Pinocchio and Python versions of this run, as one phrase."""
+    import platform
+
+    import mujoco
+    import pinocchio
+
+    from gaitlib import __version__
+
+    return (
+        f"gaitlib {__version__}, MuJoCo {mujoco.__version__}, Pinocchio {pinocchio.__version__}, "
+        f"Python {platform.python_version()}"
+    )
+
+
 def _write_summary(
     out_dir: Path, rows: list[ExperimentRow], library, seed: int, sweep: PushSweep | None = None
 ) -> None:
@@ -228,6 +243,9 @@ def _write_summary(
         f"Library `{library}`, seed {seed}. Pass: no fall for the whole scenario and stance "
         f"ankle torque within ±{ANKLE_TORQUE_BAND_NM:g} N·m. Regenerate with "
         "`gaitlib experiments` (`--pushes` adds the push sweep).",
+        "",
+        f"Run with {_versions()}. Contact simulation changes between MuJoCo releases, and a "
+        "row near its margin can change with it.",
         "",
         "| group | scenario | gait choice | result | fell at [s] | simulated / duration [s] "
         "| steps | max stance ankle [N·m] | mean speed error [m/s] | ankle torques |",
