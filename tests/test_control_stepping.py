@@ -14,10 +14,11 @@ import pytest
 from test_control import _one, standing_gait
 
 from gaitlib.control.config import WalkingConfig
+from gaitlib.control.status import ControllerStatus
 from gaitlib.control.walking import WalkingController
 from gaitlib.errors import ConfigError
 from gaitlib.library import write_library
-from gaitlib.model.cassie import load_cassie
+from gaitlib.model.cassie import load_cassie, standing_configuration
 
 
 @pytest.fixture(scope="module")
@@ -153,6 +154,9 @@ def test_the_speed_ladder_follows_the_command_but_stays_near_the_measured_speed(
         ("late_descent_mps", -1.0),
         ("touchdown_load_spring_rad", 0.0),
         ("touchdown_stalled_height_m", float("nan")),
+        ("boarding_speed_mps", -0.1),
+        ("boarding_window_s", float("nan")),
+        ("boarding_latest_s", 0.01),
     ],
 )
 def test_bad_stepping_settings_are_refused_naming_the_field(field, value):
@@ -178,6 +182,68 @@ def test_a_stance_foot_on_a_faster_surface_raises_the_sagittal_bound_for_that_st
         expected = cfg.surface_change_offset_m if raised else cfg.max_sagittal_offset_m
         assert controller._footholds.sagittal_bound_m == expected
     controller._surface_speed_mps = None
+
+
+def test_a_stance_foot_carried_off_faster_than_the_last_surface_takes_the_step_back(
+    controller, robot
+):
+    """From boarding_window_s to boarding_latest_s into a step: a stance foot
+    boarding_speed_mps or more faster than the last surface, with the robot's momentum about it
+    m H Δv below the gait's (a foot on a moving walkway under a robot that has not caught up)
+    restarts the step on the other foot, the swing foot held where it is and placed for a
+    landing that much faster, not behind the belt foot. A smaller speed jump, a robot moving
+    along with its foot (no momentum deficit), and the step after a boarding step all go on."""
+    cfg = controller.config
+    q = robot.to_pinocchio_q(standing_configuration(robot))
+    still = np.zeros(robot.nv)
+    gait = controller.start_gait
+    ticks = np.arange(0.0, cfg.boarding_latest_s + 0.005, 0.0005)
+    contact = controller._outputs(q, still, "left").stance_point_world_m
+
+    def first_boarding(speed_mps: float, t0: float, robot_speed_mps: float = 0.0):
+        v = still.copy()
+        v[0] = robot_speed_mps  # the pelvis is level: its x axis is the world's
+        out = SimpleNamespace(
+            stance_point_velocity_world_mps=np.array([speed_mps, 0.0, 0.0]),
+            stance_point_world_m=contact,
+        )
+        for t in t0 + ticks:
+            if controller._boarding(q, v, out, float(t)):
+                return float(t) - t0
+        return None
+
+    try:
+        controller._surface_speed_mps = 0.0
+        controller._reset_step(gait, "left", 0.0, None)
+        assert first_boarding(cfg.boarding_speed_mps - 0.1, 0.0) is None
+        controller._reset_step(gait, "left", 0.5, None)
+        # moving along with its foot, plus 1.5 times the speed the gait's momentum asks for
+        nominal_L = controller._domain.nominal(0.1).L_sagittal
+        along = 1.2 + 1.5 * nominal_L / (controller._mass * controller._domain.mean_height_m)
+        assert first_boarding(1.2, 0.5, robot_speed_mps=along) is None
+        assert controller._stance == "left" and controller.status.boarding_steps == 0
+
+        controller._reset_step(gait, "left", 1.0, None)
+        after = first_boarding(1.2, 1.0)
+        assert after == pytest.approx(cfg.boarding_window_s, abs=0.001)
+        assert controller._stance == "right" and controller.status.boarding_steps == 1
+        held = controller._outputs(q, still, "right").y[5]
+        np.testing.assert_allclose(controller._alpha[5, 2:], held)
+        assert controller._footholds.landing_speed_mps == pytest.approx(1.2, rel=0.03)  # filtered
+        assert controller._footholds.sagittal_bound_m == cfg.surface_change_offset_m
+        assert controller._belt_floor_x_m == pytest.approx(contact[0])  # no landing behind it
+
+        controller._reset_step(gait, "left", 2.0, None)  # lands on the walkway: no check
+        assert first_boarding(1.2, 2.0) is None
+        assert controller._footholds.landing_speed_mps == 0.0
+        assert controller._belt_floor_x_m is not None
+        controller._reset_step(gait, "right", 3.0, None)  # and then checks again
+        assert controller._belt_floor_x_m is None
+        assert first_boarding(1.2, 3.0) is not None
+    finally:
+        controller._forget_the_walk()
+        controller.status = ControllerStatus()
+        controller._reset_step(gait, "right", 0.0, None)
 
 
 @pytest.mark.parametrize("incline_deg", [0.0, 15.0])

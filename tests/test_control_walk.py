@@ -1,4 +1,5 @@
-"""The walking controller on the full MuJoCo Cassie: the CI walks (flat ground, 15° incline).
+"""The walking controller on the full MuJoCo Cassie: the CI walks (flat ground, 15° incline,
+onto a 1.2 m/s walkway).
 
 Needs the shipped gait library ``library/walking.h5`` (skipped without one). These are the
 short walks the experiments table's long runs stand on: the weight shift and the first step, a
@@ -135,3 +136,28 @@ def test_walks_a_treadmill_tilting_to_15_degrees_on_the_gait_for_the_estimated_s
     assert controller._gait.incline_deg == 15.0
     assert metrics["max_stance_ankle_torque_Nm"] <= 23.0 + 1e-6
     assert status.fallbacks.get("tick_error", 0) == 0
+
+
+WALKWAY_12 = ROOT / "recipes" / "scenarios" / "walkway_1.2mps.toml"
+
+
+@pytest.mark.skipif(not LIBRARIES, reason="no optimized gait library in library/")
+def test_boards_a_walkway_moving_faster_than_it_walks_by_taking_the_first_step_back(tmp_path):
+    """The experiments' 1.2 m/s walkway, up to 3.5 s after the robot reaches it (walking
+    0.5 m/s on the ground): the first foot on the belt is carried off 1.2 m/s faster, the
+    step is taken back once (the boarding step) and the robot then walks on the belt, upright,
+    forward relative to it, stance ankle torque within ±23 N·m. Without the boarding step it
+    fell here at 7.0 s."""
+    from gaitlib.control.walking import WalkingController
+    from gaitlib.sim.runner import run_scenario
+    from gaitlib.sim.scenario import load_scenario
+
+    controller = WalkingController(LIBRARIES[0])
+    scenario = dataclasses.replace(load_scenario(WALKWAY_12), duration_s=9.5)
+    metrics = run_scenario(scenario, controller, tmp_path / "out", plots=False)
+    assert not metrics["fell"], metrics["fall_reason"]
+    assert controller.status.boarding_steps == 1
+    assert metrics["time_on_surface_s"]["walkway"] > 3.0
+    assert metrics["distance_rel_surface_m"]["walkway"] > 0.0
+    assert metrics["max_stance_ankle_torque_Nm"] <= 23.0 + 1e-6
+    assert controller.status.fallbacks.get("tick_error", 0) == 0

@@ -139,10 +139,24 @@ class WalkingConfig:
             step's did: a step onto a moving surface (onto a 0.8 m/s walkway the robot needs
             one step 0.7 m short) [m].
         surface_change_mps: Stance-foot speed change that marks a new surface [m/s].
+        boarding_speed_mps: Δv of the boarding step [m/s]; 0 disables it. A stance foot that
+            has moved Δv or more faster than the last step's surface for half of
+            ``boarding_window_s`` on end, with the sagittal momentum about it m H Δv or more
+            below the gait's, came down on a moving walkway: the step is taken back (the last
+            stance foot carries the robot again and this one swings once more, placed for the
+            faster surface and not behind where it was). Onto a 1.2 m/s walkway at 0.5 m/s the
+            capture point relative to the belt lay 0.23 m behind the walkway's edge, and the
+            robot fell at 7.0 s without it (measured).
+        boarding_window_s: Earliest decision, from the step start [s].
+        boarding_latest_s: Latest decision, from the step start [s]: a foot landing across
+            the edge was carried at the belt's speed only 70 ms after touchdown (measured).
         lateral_foothold_range_m: Allowed |swing_foot_y| at touchdown (min, max) [m]. The first
             step after the weight shift ends with 3–5× the nominal lateral momentum and the
             table asks for a 0.45–0.6 m foothold; capped at 0.45 it fell within 2 s under
-            sensor noise and with the robot 10 % lighter than the model (measured).
+            sensor noise and with the robot 10 % lighter than the model (measured). After a
+            boarding step onto a 1.2 m/s walkway the lateral momentum is 3× nominal; with
+            0.08 m as the lower bound every other foothold sat on it, the robot drifted
+            0.7 m sideways in 3 s and stepped off the 1.2 m wide walkway (measured).
         placement_freeze_phase: Footholds are held from this phase on [-].
         placement_filter_s: Time constant of the footholds' low-pass filter [s].
         use_mpc: Stance toe torque from the ALIP MPC (else the nominal toe torque).
@@ -214,7 +228,10 @@ class WalkingConfig:
     max_sagittal_offset_m: float = 0.45
     surface_change_offset_m: float = 0.7
     surface_change_mps: float = 0.2
-    lateral_foothold_range_m: tuple[float, float] = (0.08, 0.6)
+    boarding_speed_mps: float = 0.4
+    boarding_window_s: float = 0.04
+    boarding_latest_s: float = 0.12
+    lateral_foothold_range_m: tuple[float, float] = (0.05, 0.6)
     placement_freeze_phase: float = 0.8
     placement_filter_s: float = 0.02
     use_mpc: bool = True
@@ -292,12 +309,22 @@ class WalkingConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ConfigError(name, value, "a finite number > 0 m/s")
-        for name in ("surface_change_offset_m", "surface_change_mps"):
+        for name in (
+            "surface_change_offset_m",
+            "surface_change_mps",
+            "boarding_speed_mps",
+            "boarding_window_s",
+            "boarding_latest_s",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ConfigError(name, value, "a finite number >= 0")
         if not (math.isfinite(self.max_sagittal_offset_m) and self.max_sagittal_offset_m >= 0):
             raise ConfigError("max_sagittal_offset_m", self.max_sagittal_offset_m, ">= 0 m")
+        if self.boarding_latest_s < self.boarding_window_s:
+            raise ConfigError(
+                "boarding_latest_s", self.boarding_latest_s, ">= boarding_window_s [s]"
+            )
         low, high = self.lateral_foothold_range_m
         if not 0.0 <= low < high:
             raise ConfigError("lateral_foothold_range_m", (low, high), "0 <= min < max [m]")

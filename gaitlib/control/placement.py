@@ -14,7 +14,11 @@ s = 1), so the targets stay smooth:
   deviation now; the foothold offset makes the deviation of L_y at the end of the next step
   equal to ``m H (v_cmd − v_gait)``:
 
-      δP = δx_end + (cosh(ℓT) δL_end − m H δv) / (m H ℓ sinh(ℓT))
+      δP = δx_end + (cosh(ℓT) (δL_end − m H v_land) − m H δv) / (m H ℓ sinh(ℓT))
+
+  where ``v_land`` is how much faster the surface the foot lands on moves than the stance
+  foot's (0 except in a boarding step onto a walkway): L about the new contact is taken
+  relative to its velocity, so landing on a belt moving v_land faster lowers it by m H v_land.
 
 Footholds are recomputed until ``placement_freeze_phase`` and then held: a late change whips the
 swing foot, and the swing leg's momentum feeds back into the measured L (measured). They are
@@ -57,6 +61,8 @@ class FootholdPlanner:
     def reset(self) -> None:
         self.offset_x_m = self.offset_y_m = 0.0
         self.sagittal_bound_m = self.config.max_sagittal_offset_m
+        self.landing_speed_mps = 0.0  # landing surface speed − stance surface speed [m/s]
+        self.sagittal_floor_m: float | None = None  # least sagittal offset (belt edge) [m]
 
     def apply(
         self,
@@ -114,10 +120,12 @@ class FootholdPlanner:
         if cfg.sagittal_placement_gain > 0:
             if update:
                 offset = cfg.sagittal_placement_gain * sagittal_offset(
-                    domain, reduced, s, T, speed_error_mps, nominal
+                    domain, reduced, s, T, speed_error_mps, nominal, self.landing_speed_mps
                 )
                 bound = self.sagittal_bound_m
                 offset = min(max(offset, -bound), bound) if math.isfinite(offset) else 0.0
+                if self.sagittal_floor_m is not None:
+                    offset = max(offset, self.sagittal_floor_m)
                 self.offset_x_m += a * (offset - self.offset_x_m)
             status.sagittal_offset_m = self.offset_x_m
             for row, scale in ((_X, 1.0), (_Z, slope)):
@@ -133,8 +141,11 @@ def sagittal_offset(
     T: float,
     dv: float,
     sample: NominalSample | None = None,
+    landing_speed_mps: float = 0.0,
 ) -> float:
-    """ALIP one-step-ahead correction of swing_foot_x [m] (module docstring)."""
+    """ALIP one-step-ahead correction of swing_foot_x [m] (module docstring); ``dv`` is the
+    commanded minus the gait's speed and ``landing_speed_mps`` the landing surface's speed
+    relative to the stance foot's [m/s]."""
     m = domain.sagittal.mass_kg
     sample = sample if sample is not None else domain.nominal(s)
     theta_n, L_n, r_n = sample.theta_sagittal_rad, sample.L_sagittal, sample.r_sagittal_m
@@ -148,4 +159,5 @@ def sagittal_offset(
     dx_end = c * dx + sh / (m * H * ell) * dL
     dL_end = m * H * ell * sh * dx + c * dL
     C, S = math.cosh(ell * T), math.sinh(ell * T)
+    dL_end -= m * H * landing_speed_mps
     return dx_end + (C * dL_end - m * H * dv) / (m * H * ell * S)

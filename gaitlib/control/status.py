@@ -33,6 +33,8 @@ class ControllerStatus:
         speed_bias_mps: Integral correction added to the commanded speed [m/s].
         surface_changes: Steps whose stance foot moved at another speed than the last's
             (onto or off a moving surface; their sagittal bound is raised).
+        boarding_steps: Steps taken back because their stance foot came down on a surface
+            moving ``boarding_speed_mps`` or more faster than the last (onto a walkway).
         fallbacks: Counts by kind: ``invalid_state``, ``tick_error``, ``mpc``, ``forced_step``,
             ``gait_missing``, ``placement``.
         last_fault: Description of the last fault, or ``None``.
@@ -54,6 +56,7 @@ class ControllerStatus:
     heading_error_rad: float = 0.0
     speed_bias_mps: float = 0.0
     surface_changes: int = 0
+    boarding_steps: int = 0
     fallbacks: dict[str, int] = field(default_factory=dict)
     last_fault: str | None = None
 

@@ -7,7 +7,9 @@ One tick (:meth:`WalkingController.step`):
    the ground plane through the stance foot, or the swing knee spring loaded, after
    ``touchdown_min_phase``) or at ``max_phase``; at every step start pick the gait for the
    estimated incline and reset the first two Bézier coefficients of every output to the
-   measured output and rate (no jump in the targets at impacts or gait switches);
+   measured output and rate (no jump in the targets at impacts or gait switches); a step whose
+   stance foot is carried off much faster than the last surface, the robot falling back
+   relative to it (onto a walkway), is taken back: a *boarding step* on the other foot;
 3. targets ``b(s)`` plus the foot-placement corrections of swing_foot_y (the lateral lookup
    table) and swing_foot_x (ALIP one-step-ahead on the sagittal momentum, so the robot can
    follow a commanded speed other than the gait's), blended in with a smoothstep in s;
@@ -52,6 +54,7 @@ from gaitlib.model.cassie import CassieModel, load_cassie, standing_configuratio
 __all__ = ["ControllerStatus", "WalkingController"]
 
 _X, _Y, _Z = 5, 6, 7  # swing foot output rows
+DT_S = 0.0005  # the control period
 
 
 def _wrap(angle: float) -> float:
@@ -300,6 +303,9 @@ class WalkingController:
         self._surface_speed_mps: float | None = None
         self._swing_spring_rad = 0.0
         self._step_speed = [0.0, 0, 0.0]  # sums of CoM speed and command over the step, ticks
+        self._boarding_gain_mps = 0.0  # > 0: the next step start is a boarding step
+        self._after_boarding = False
+        self._belt_floor_x_m: float | None = None  # world x the footholds may not land behind
 
     # --- the tick ---------------------------------------------------------------------------
     def _rigid(self, q: np.ndarray, v: np.ndarray, sides) -> None:
@@ -351,6 +357,9 @@ class WalkingController:
             self._begin_next_step(q, v, t, forced=s >= cfg.max_phase)
             out = self._outputs(q, v, self._stance)
             s = 0.0
+        elif self._boarding(q, v, out, t):
+            out = self._outputs(q, v, self._stance)
+            s = 0.0
         st.phase, st.stance, st.gait_id = s, self._stance, self._gait.gait_id
         domain = self._domain
         self._update_incline(out, v, s)
@@ -390,6 +399,13 @@ class WalkingController:
         y_end = float(self._alpha[_Y, -1])
         self._watch_surface(out, s)
         slope = math.tan(math.radians(st.incline_estimate_deg))
+        if self._belt_floor_x_m is not None:
+            # where the swing foot lands in the world, as the stance foot moves on
+            v_stance = self._surface_speed_mps or 0.0
+            land = float(out.stance_point_world_m[0]) + v_stance * T * max(0.0, 1.0 - sc)
+            self._footholds.sagittal_floor_m = (
+                self._belt_floor_x_m - land - float(self._alpha[_X, -1])
+            )
         self._footholds.apply(
             domain, reduced, sc, T, y_end, dv, (yd, dyd, ddyd), st, nominal, slope
         )
@@ -450,6 +466,66 @@ class WalkingController:
                 out, ydd, toe, tau_toe, tau_nominal, cfg.output_damping
             )
         return np.minimum(np.maximum(tau, self._neg_limit), self._limit)
+
+    def _boarding(self, q: np.ndarray, v: np.ndarray, out: OutputState, t: float) -> bool:
+        """A boarding step: the new stance foot is carried forward much faster than the last.
+
+        Between ``boarding_window_s`` and ``boarding_latest_s`` into a step, two tests, both
+        against ``boarding_speed_mps`` (Δv): the stance contact has moved Δv or more faster
+        than the last step's surface for half of ``boarding_window_s`` on end (the foot came
+        down on a moving walkway), and the sagittal momentum about it is at least m H Δv below
+        the gait's (the robot falls backwards relative to it). Measured misfires of weaker
+        tests: a foot landing on a fast treadmill lags the belt for 10-20 ms (-0.9 against
+        -1.85 m/s at 2 m/s on 8°), and the contact point's velocity spikes for a few ms at
+        impacts on stationary ground; taking those steps back made the robot fall.
+
+        Onto a walkway much faster than the robot walks the robot cannot stay on the foot:
+        its CoM is still behind the walkway's edge and slower than the belt, and the capture
+        point relative to the belt lies behind the edge, on the ground (measured at 1.2 m/s:
+        0.23 m behind it). The step is taken back: the last stance foot, still on the slower
+        ground, carries the robot again and this foot swings once more, held where it is and
+        placed by the sagittal law for a landing on a surface that much faster. Over the
+        ground foot the CoM gains the speed it lacked. Returns whether the step restarted.
+        """
+        cfg = self.config
+        window = self._board_window
+        if window is None:
+            return False
+        elapsed = t - self._t0
+        if elapsed > cfg.boarding_latest_s:
+            self._board_window = None
+            return False
+        previous = self._surface_speed_mps
+        if previous is None:
+            return False
+        # the run of consecutive ticks with the foot that much faster (sum of speeds, ticks):
+        # the contact point's velocity spikes for a few ms at impacts and as the sole rolls
+        speed = float(out.stance_point_velocity_world_mps[0])
+        if speed - previous >= cfg.boarding_speed_mps:
+            window[0] += speed
+            window[1] += 1
+        else:
+            window[0] = window[1] = 0
+        if elapsed < cfg.boarding_window_s or window[1] * DT_S < 0.5 * cfg.boarding_window_s:
+            return False
+        gain = window[0] / window[1] - previous
+        domain = self._domain
+        s = min(max(elapsed / self._gait.step_duration_s, 0.0), 1.0)
+        reduced = self._reduced_state(
+            q, v, out.stance_point_world_m, out.stance_point_velocity_world_mps
+        )
+        deficit = float(domain.nominal(s).L_sagittal) - reduced.sagittal.L
+        if not deficit >= self._mass * domain.mean_height_m * cfg.boarding_speed_mps:
+            return False
+        self._board_window = None
+        self.status.boarding_steps += 1
+        back = "left" if self._stance == "right" else "right"
+        self._boarding_gain_mps = gain
+        # The belt foot, carried at the belt's speed, is all on the belt now: the footholds of
+        # the boarding step and the next may not land behind it (the edge is behind).
+        self._belt_floor_x_m = float(out.stance_point_world_m[0])
+        self._reset_step(self._gait, back, t, self._outputs(q, v, back))
+        return True
 
     def _watch_surface(self, out: OutputState, s: float) -> None:
         """Mean stance-foot speed over s ∈ [0.05, 0.25]; at s = 0.25 a change of more than
@@ -687,6 +763,19 @@ class WalkingController:
             alpha[:, 1] = out.y + out.dy * gait.step_duration_s / M
         self._alpha = alpha
         self._footholds.reset()
+        boarding, self._boarding_gain_mps = self._boarding_gain_mps, 0.0
+        # No check in a boarding step (its stance foot is the one that was checked) nor in the
+        # step after it (its stance foot lands on the faster surface on purpose).
+        check = self.config.boarding_speed_mps > 0 and not (boarding or self._after_boarding)
+        self._board_window = [0.0, 0] if check else None
+        if not (boarding or self._after_boarding):
+            self._belt_floor_x_m = None
+        self._after_boarding = boarding > 0
+        if boarding > 0:
+            if out is not None:  # the swing foot stays where it is, plus the sagittal offset
+                alpha[_X, 2:] = out.y[_X]
+            self._footholds.landing_speed_mps = boarding
+            self._footholds.sagittal_bound_m = self.config.surface_change_offset_m
         self._surface_window = [0.0, 0]
         self._step_speed = [0.0, 0, 0.0]
         self._step_start_command_mps = self._command_mps or 0.0
