@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import hashlib
 import shutil
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from numeric_text import assert_same_up_to_rounding
 
 from gaitlib.errors import GaitlibError, ModelError, UnknownNameError
 from gaitlib.model.cassie import (
@@ -34,11 +36,20 @@ def robot() -> CassieModel:
 
 
 def test_regenerating_from_the_installed_package_reproduces_the_shipped_files(tmp_path):
-    """`gaitlib model convert` output is byte-identical to models/cassie (URDF and TOML)."""
+    """`gaitlib model convert` output is models/cassie (URDF and TOML) up to the last digits
+    of its numbers, which follow the NumPy build (``numeric_text``); the TOML's hash of the
+    URDF is left out, and the shipped TOML must hold the shipped URDF's hash."""
     write_design_model(tmp_path)
     shipped = generated_model_dir()
     for name in ("cassie.urdf", "cassie.toml"):
-        assert (tmp_path / name).read_bytes() == (shipped / name).read_bytes(), name
+        assert_same_up_to_rounding(
+            (tmp_path / name).read_text(encoding="utf-8"),
+            (shipped / name).read_text(encoding="utf-8"),
+            skip=r"^urdf_sha256 = ",
+            name=name,
+        )
+    digest = hashlib.sha256((shipped / "cassie.urdf").read_bytes()).hexdigest()
+    assert f'urdf_sha256 = "{digest}"' in (shipped / "cassie.toml").read_text(encoding="utf-8")
 
 
 def test_design_model_has_twenty_dof_and_agility_joint_names(robot):

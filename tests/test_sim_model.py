@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
+from numeric_text import assert_same_up_to_rounding
 from scipy.linalg import null_space
 
 from gaitlib.errors import GaitlibError, ModelError
@@ -65,9 +66,10 @@ def standing(cassie, design):
 
 
 def test_regenerating_from_the_installed_package_reproduces_the_shipped_mjcf():
-    """The committed cassie_mujoco.xml is exactly what the generator writes today."""
+    """The committed cassie_mujoco.xml is what the generator writes today, up to the last
+    digits of its numbers (``numeric_text``: they follow the NumPy build)."""
     shipped = (generated_model_dir() / MJCF_FILE).read_text(encoding="utf-8")
-    assert cassie_mjcf_text() == shipped
+    assert_same_up_to_rounding(cassie_mjcf_text(), shipped, name=MJCF_FILE)
 
 
 def test_shipped_mjcf_holds_no_absolute_path():
