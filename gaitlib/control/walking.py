@@ -46,7 +46,7 @@ from gaitlib.control.gaits import (
 from gaitlib.control.interface import RobotState
 from gaitlib.control.launch import LaunchPlan, launch_torques, plan_launch
 from gaitlib.control.output_dynamics import OUTPUT_NAMES, OutputDynamics, OutputState
-from gaitlib.control.placement import FootholdPlanner, smoothstep
+from gaitlib.control.placement import DT_S, FootholdPlanner, smoothstep
 from gaitlib.control.state_map import StateMap
 from gaitlib.control.status import ControllerStatus
 from gaitlib.model.cassie import CassieModel, load_cassie, standing_configuration
@@ -54,7 +54,6 @@ from gaitlib.model.cassie import CassieModel, load_cassie, standing_configuratio
 __all__ = ["ControllerStatus", "WalkingController"]
 
 _X, _Y, _Z = 5, 6, 7  # swing foot output rows
-DT_S = 0.0005  # the control period
 
 
 def _wrap(angle: float) -> float:
