@@ -763,11 +763,13 @@ class WalkingController:
         self._alpha = alpha
         self._footholds.reset()
         boarding, self._boarding_gain_mps = self._boarding_gain_mps, 0.0
-        # No check in a boarding step (its stance foot is the one that was checked) nor in the
-        # step after it (its stance foot lands on the faster surface on purpose).
-        check = self.config.boarding_speed_mps > 0 and not (boarding or self._after_boarding)
+        # A boarding step and the step after it: no check (the first's stance foot is the one
+        # that was checked, the second's lands on the faster surface on purpose), and both keep
+        # the floor behind the belt foot.
+        boarding_pair = boarding > 0 or self._after_boarding
+        check = self.config.boarding_speed_mps > 0 and not boarding_pair
         self._board_window = [0.0, 0] if check else None
-        if not (boarding or self._after_boarding):
+        if not boarding_pair:
             self._belt_floor_x_m = None
         self._after_boarding = boarding > 0
         if boarding > 0:
