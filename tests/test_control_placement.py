@@ -56,13 +56,13 @@ def _reduced(x: float, L: float):
     )
 
 
-def _end_of_next_step(s, dx, dL, dv, landing, told=None) -> float:
+def _end_of_next_step(s, dx, dL, dv, landing, told=None, gain=1.0) -> float:
     """L about the next foothold at the end of the next step, propagated numerically, with
     the foothold the law chose when told the landing surface moves ``told`` faster (default:
     the truth, ``landing``)."""
     x, L = _nominal(s) + np.array([dx, dL])
     told = landing if told is None else told
-    offset = sagittal_offset(DOMAIN, _reduced(x, L), s, STEP_S, dv, None, told)
+    offset = sagittal_offset(DOMAIN, _reduced(x, L), s, STEP_S, dv, None, told, gain)
     x_end, L_end = _flow(np.array([x, L]), STEP_S * (1 - s))
     foothold = 2 * HALF_STEP_M + offset
     # about the new contact, relative to its velocity: the belt moves `landing` faster
@@ -93,3 +93,20 @@ def test_the_next_step_ends_with_the_gait_momentum_plus_m_H_dv(s, dx, dL, dv, la
     blind = _end_of_next_step(s, dx, dL, dv, landing, told=0.0) - target
     expected = -math.cosh(ELL * STEP_S) * MASS_KG * HEIGHT_M * landing
     assert blind == pytest.approx(expected, abs=1e-6)
+
+
+@pytest.mark.parametrize("gain", [0.5, 0.8])
+def test_a_feedback_gain_below_one_leaves_that_share_of_the_deviation_and_none_of_the_command(
+    gain,
+):
+    """The gain scales the correction of the measured deviation only: a perturbed robot ends
+    the next step with (1 − gain) of the miss a law without feedback would leave, while the
+    commanded speed change and a walkway's landing speed are still met exactly."""
+    s, dv, landing = 0.4, 0.3, 0.8
+    target = L0 + MASS_KG * HEIGHT_M * dv
+    assert _end_of_next_step(s, 0.0, 0.0, dv, landing, gain=gain) == pytest.approx(target, abs=1e-6)
+    dx, dL = 0.03, -10.0
+    open_loop = _end_of_next_step(s, dx, dL, dv, landing, gain=0.0) - target
+    miss = _end_of_next_step(s, dx, dL, dv, landing, gain=gain) - target
+    assert abs(open_loop) > 10.0
+    assert miss == pytest.approx((1.0 - gain) * open_loop, abs=1e-6)

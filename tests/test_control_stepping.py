@@ -123,7 +123,8 @@ def test_nearest_incline_bands_sit_halfway_between_the_stored_inclines(robot, tm
 
 def test_the_speed_ladder_follows_the_command_but_stays_near_the_measured_speed(robot, tmp_path):
     """Ladder rungs every 0.1 m/s between a 0 and a 1 m/s gait: at most speed_ladder_max_rungs
-    per step, and never more than speed_ladder_window_mps above the last step's mean speed."""
+    per step, never more than speed_ladder_window_mps above the last step's mean speed, and
+    never up and away from the command for a robot far faster than it (off a walkway)."""
     path = _two_gait_library(robot, tmp_path / "speeds.h5", {"speed_mps": 0.0}, {"speed_mps": 1.0})
     c = WalkingController(path, robot=robot)
     ladder = c._speed_ladders[0.0]
@@ -142,6 +143,11 @@ def test_the_speed_ladder_follows_the_command_but_stays_near_the_measured_speed(
     c._last_step_speed_mps = None
     c._command_mps = chosen.speed_mps + 0.05  # between two rungs: no switch (hysteresis)
     assert c._select_gait() is chosen
+    c._gait, c._command_mps = ladder[3], 0.3
+    c._last_step_speed_mps = 0.9  # 0.6 m/s faster than commanded: stays on the 0.3 m/s rung
+    assert c._select_gait() is ladder[3]
+    c._gait = ladder[6]  # and from a faster rung it only comes down towards the command
+    assert c._select_gait().speed_mps <= 0.6 + 1e-9
 
 
 @pytest.mark.parametrize(
@@ -157,6 +163,7 @@ def test_the_speed_ladder_follows_the_command_but_stays_near_the_measured_speed(
         ("boarding_speed_mps", -0.1),
         ("boarding_window_s", float("nan")),
         ("boarding_latest_s", 0.01),
+        ("overspeed_mps", -0.5),
     ],
 )
 def test_bad_stepping_settings_are_refused_naming_the_field(field, value):
@@ -168,19 +175,37 @@ def _stance_moving(speed_mps: float):
     return SimpleNamespace(stance_point_velocity_world_mps=np.array([speed_mps, 0.0, 0.0]))
 
 
-def test_a_stance_foot_on_a_faster_surface_raises_the_sagittal_bound_for_that_step(controller):
-    """The stance foot's mean speed over s ∈ [0.05, 0.25] is compared with the last step's: a
-    jump beyond surface_change_mps (onto a walkway) raises this step's bound; the same speed
-    keeps the normal one."""
+def test_a_stance_foot_on_another_surface_widens_the_sagittal_range_towards_recovery(controller):
+    """The stance foot's median speed over s ∈ [0.05, 0.25] is compared with the last step's:
+    a jump beyond surface_change_mps widens this step's range to surface_change_offset_m
+    towards shorter steps if the new surface moves further forward (onto a walkway), towards
+    longer ones if it moves further back (off it, onto a treadmill); the other side keeps
+    max_sagittal_offset_m. The same speed keeps the normal range, and so does a foot that
+    bounces for a fifth of the window (+0.2 m/s on the treadmill's −1.4 m/s belt), which would
+    have moved the mean by 0.3 m/s."""
     cfg = controller.config
+    usual, wide = cfg.max_sagittal_offset_m, cfg.surface_change_offset_m
     controller._surface_speed_mps = None
-    for speed, raised in ((0.0, False), (0.02, False), (0.8, True), (0.8, False)):
+    phases = np.linspace(0.0, 0.3, 61)
+    steady = lambda speed: [speed] * len(phases)  # noqa: E731
+    bounce = [0.2 if 0.15 <= s < 0.19 else -1.4 for s in phases]
+    cases = (
+        (steady(0.0), (-usual, usual)),
+        (steady(0.02), (-usual, usual)),
+        (steady(0.8), (-wide, usual)),
+        (steady(0.8), (-usual, usual)),
+        (steady(-1.4), (-usual, wide)),
+        (bounce, (-usual, usual)),
+        (steady(-1.4), (-usual, usual)),
+    )
+    for speeds, expected in cases:
         controller._footholds.reset()
-        controller._surface_window = [0.0, 0]
-        for s in np.linspace(0.0, 0.3, 61):
+        controller._surface_window = []
+        for s, speed in zip(phases, speeds, strict=True):
             controller._watch_surface(_stance_moving(speed), float(s))
-        expected = cfg.surface_change_offset_m if raised else cfg.max_sagittal_offset_m
-        assert controller._footholds.sagittal_bound_m == expected
+        assert controller._footholds.sagittal_range_m == expected
+    in_window = [v for s, v in zip(phases, bounce, strict=True) if 0.05 <= s <= 0.25]
+    assert np.mean(in_window) > -1.4 + cfg.surface_change_mps
     controller._surface_speed_mps = None
 
 
@@ -230,7 +255,8 @@ def test_a_stance_foot_carried_off_faster_than_the_last_surface_takes_the_step_b
         held = controller._outputs(q, still, "right").y[5]
         np.testing.assert_allclose(controller._alpha[5, 2:], held)
         assert controller._footholds.landing_speed_mps == pytest.approx(1.2, rel=0.03)  # filtered
-        assert controller._footholds.sagittal_bound_m == cfg.surface_change_offset_m
+        wide = cfg.surface_change_offset_m
+        assert controller._footholds.sagittal_range_m == (-wide, wide)
         assert controller._belt_floor_x_m == pytest.approx(contact[0])  # no landing behind it
 
         controller._reset_step(gait, "left", 2.0, None)  # lands on the walkway: no check
@@ -241,6 +267,39 @@ def test_a_stance_foot_carried_off_faster_than_the_last_surface_takes_the_step_b
         assert controller._belt_floor_x_m is None
         assert first_boarding(1.2, 3.0) is not None
     finally:
+        controller._forget_the_walk()
+        controller.status = ControllerStatus()
+        controller._reset_step(gait, "right", 0.0, None)
+
+
+def test_a_step_after_one_much_faster_than_aimed_for_may_brake_with_a_longer_step(controller):
+    """Off a walkway onto still ground the robot walks far faster than commanded: the next
+    step's bound for longer steps (braking) is raised to surface_change_offset_m, while shorter
+    steps keep max_sagittal_offset_m. Slightly fast, no measured speed yet, and the feature
+    switched off all keep the usual symmetric bound."""
+    cfg = controller.config
+    gait = controller.start_gait
+    command = 0.5
+    try:
+        controller._command_mps, controller._speed_bias_mps = command, 0.0
+        cases = (
+            (None, cfg, False),
+            (command + cfg.overspeed_mps - 0.05, cfg, False),
+            (command + cfg.overspeed_mps + 0.05, cfg, True),
+            (command + 1.2, dataclasses.replace(cfg, overspeed_mps=0.0), False),
+        )
+        for measured, config, raised in cases:
+            controller.config = controller._footholds.config = config
+            controller._last_step_speed_mps = measured
+            before = controller.status.overspeed_steps
+            controller._reset_step(gait, "left", 0.0, None)
+            footholds = controller._footholds
+            usual = cfg.max_sagittal_offset_m
+            longer = cfg.surface_change_offset_m if raised else usual
+            assert footholds.sagittal_range_m == (-usual, longer)
+            assert controller.status.overspeed_steps == before + (1 if raised else 0)
+    finally:
+        controller.config = controller._footholds.config = cfg
         controller._forget_the_walk()
         controller.status = ControllerStatus()
         controller._reset_step(gait, "right", 0.0, None)

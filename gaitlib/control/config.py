@@ -124,21 +124,29 @@ class WalkingConfig:
             (a surface change, a push) and are not integrated [m/s] (0.15 also froze the
             integral at that 0.2 m/s deficit, measured).
         speed_ladder_window_mps: The ladder's gait is the one nearest the command but at most
-            this far from the last step's measured mean speed [m/s].
+            this far from the last step's measured mean speed, and never above both the
+            command and the current gait's speed [m/s].
         terrain_height_correction: Move the swing_foot_z target from the gait's slope onto the
             estimated one (x · (tan θ_est − tan θ_gait), blended in over the step).
         lateral_placement: Move swing_foot_y to the foot-placement table's foothold.
-        sagittal_placement_gain: Gain on the ALIP one-step foothold correction of
-            swing_foot_x (0 disables the sagittal placement) [-].
+        sagittal_placement_gain: Gain on the feedback part of the ALIP one-step foothold
+            correction of swing_foot_x, the part that removes the measured deviation from the
+            gait (the commanded-speed and landing-speed terms are feedforward, not scaled);
+            0 disables the sagittal placement [-].
         max_sagittal_offset_m: Bound on the sagittal foothold correction [m] (stepping onto a
             0.5 m/s walkway needs one step 0.41–0.45 m short: at 0.25 the robot fell
             backwards; at 0.7 the first steps after the weight shift overcorrected a 10 %
             mass error into a fall, measured).
         surface_change_offset_m: ... raised to this for a step whose stance foot moves
-            (s ∈ [0.05, 0.25]) more than ``surface_change_mps`` faster or slower than the last
-            step's did: a step onto a moving surface (onto a 0.8 m/s walkway the robot needs
-            one step 0.7 m short) [m].
+            (median over s ∈ [0.05, 0.25]) more than ``surface_change_mps`` faster or slower
+            than the last step's did: towards shorter steps on a surface moving further
+            forward (onto a 0.8 m/s walkway the robot needs one step 0.7 m short), towards
+            longer ones on a surface moving further back (off it); the other side keeps
+            ``max_sagittal_offset_m``. A boarding step widens both sides [m].
         surface_change_mps: Stance-foot speed change that marks a new surface [m/s].
+        overspeed_mps: A step that starts after one walked this much faster than aimed for
+            gets ``surface_change_offset_m`` as its bound for longer steps (braking) and keeps
+            ``max_sagittal_offset_m`` for shorter ones; 0 disables it [m/s].
         boarding_speed_mps: Δv of the boarding step [m/s]; 0 disables it. A stance foot that
             has moved Δv or more faster than the last step's surface for half of
             ``boarding_window_s`` on end, with the sagittal momentum about it m H Δv or more
@@ -228,6 +236,7 @@ class WalkingConfig:
     max_sagittal_offset_m: float = 0.45
     surface_change_offset_m: float = 0.7
     surface_change_mps: float = 0.2
+    overspeed_mps: float = 0.6
     boarding_speed_mps: float = 0.4
     boarding_window_s: float = 0.04
     boarding_latest_s: float = 0.12
@@ -312,6 +321,7 @@ class WalkingConfig:
         for name in (
             "surface_change_offset_m",
             "surface_change_mps",
+            "overspeed_mps",
             "boarding_speed_mps",
             "boarding_window_s",
             "boarding_latest_s",

@@ -19,10 +19,14 @@ s = 1), so the targets stay smooth:
   where ``v_land`` is how much faster the surface the foot lands on moves than the stance
   foot's (0 except in a boarding step onto a walkway): L about the new contact is taken
   relative to its velocity, so landing on a belt moving v_land faster lowers it by m H v_land.
+  ``sagittal_placement_gain`` scales the feedback on the measured deviation (δx_end and the
+  δL_end of the state) only; the v_land and δv terms are feedforward.
 
 Footholds are recomputed until ``placement_freeze_phase`` and then held: a late change whips the
 swing foot, and the swing leg's momentum feeds back into the measured L (measured). They are
-low-passed with ``placement_filter_s`` and bounded.
+low-passed with ``placement_filter_s`` and bounded: ±``max_sagittal_offset_m`` sagittally,
+widened on one side or both by :meth:`FootholdPlanner.widen_sagittal` (a surface change, a
+boarding step, an overspeed step).
 """
 
 from __future__ import annotations
@@ -60,9 +64,20 @@ class FootholdPlanner:
 
     def reset(self) -> None:
         self.offset_x_m = self.offset_y_m = 0.0
-        self.sagittal_bound_m = self.config.max_sagittal_offset_m
+        bound = self.config.max_sagittal_offset_m
+        self.sagittal_range_m = (-bound, bound)  # allowed sagittal offsets this step [m]
         self.landing_speed_mps = 0.0  # landing surface speed − stance surface speed [m/s]
         self.sagittal_floor_m: float | None = None  # least sagittal offset (belt edge) [m]
+
+    def widen_sagittal(self, *, shorter: bool, longer: bool) -> None:
+        """Allow this step's sagittal offset to reach ``surface_change_offset_m`` towards a
+        shorter step (negative offsets), a longer one (positive), or both."""
+        low, high = self.sagittal_range_m
+        wide = self.config.surface_change_offset_m
+        self.sagittal_range_m = (
+            min(low, -wide) if shorter else low,
+            max(high, wide) if longer else high,
+        )
 
     def apply(
         self,
@@ -119,11 +134,18 @@ class FootholdPlanner:
             ddyd[_Y] += self.offset_y_m * ddw / T**2
         if cfg.sagittal_placement_gain > 0:
             if update:
-                offset = cfg.sagittal_placement_gain * sagittal_offset(
-                    domain, reduced, s, T, speed_error_mps, nominal, self.landing_speed_mps
+                offset = sagittal_offset(
+                    domain,
+                    reduced,
+                    s,
+                    T,
+                    speed_error_mps,
+                    nominal,
+                    self.landing_speed_mps,
+                    cfg.sagittal_placement_gain,
                 )
-                bound = self.sagittal_bound_m
-                offset = min(max(offset, -bound), bound) if math.isfinite(offset) else 0.0
+                low, high = self.sagittal_range_m
+                offset = min(max(offset, low), high) if math.isfinite(offset) else 0.0
                 if self.sagittal_floor_m is not None:
                     offset = max(offset, self.sagittal_floor_m)
                 self.offset_x_m += a * (offset - self.offset_x_m)
@@ -142,10 +164,12 @@ def sagittal_offset(
     dv: float,
     sample: NominalSample | None = None,
     landing_speed_mps: float = 0.0,
+    gain: float = 1.0,
 ) -> float:
     """ALIP one-step-ahead correction of swing_foot_x [m] (module docstring); ``dv`` is the
     commanded minus the gait's speed and ``landing_speed_mps`` the landing surface's speed
-    relative to the stance foot's [m/s]."""
+    relative to the stance foot's [m/s]. ``gain`` scales the feedback on the measured
+    deviation only; the terms for ``dv`` and ``landing_speed_mps`` are feedforward."""
     m = domain.sagittal.mass_kg
     sample = sample if sample is not None else domain.nominal(s)
     theta_n, L_n, r_n = sample.theta_sagittal_rad, sample.L_sagittal, sample.r_sagittal_m
@@ -159,5 +183,6 @@ def sagittal_offset(
     dx_end = c * dx + sh / (m * H * ell) * dL
     dL_end = m * H * ell * sh * dx + c * dL
     C, S = math.cosh(ell * T), math.sinh(ell * T)
-    dL_end -= m * H * landing_speed_mps
-    return dx_end + (C * dL_end - m * H * dv) / (m * H * ell * S)
+    feedback = dx_end + C * dL_end / (m * H * ell * S)
+    feedforward = -(C * landing_speed_mps + dv) / (ell * S)
+    return gain * feedback + feedforward

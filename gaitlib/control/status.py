@@ -35,6 +35,8 @@ class ControllerStatus:
             (onto or off a moving surface; their sagittal bound is raised).
         boarding_steps: Steps taken back because their stance foot came down on a surface
             moving ``boarding_speed_mps`` or more faster than the last (onto a walkway).
+        overspeed_steps: Steps started ``overspeed_mps`` or more faster than aimed for (off a
+            walkway onto still ground); their bound for longer steps is raised.
         fallbacks: Counts by kind: ``invalid_state``, ``tick_error``, ``mpc``, ``forced_step``,
             ``gait_missing``, ``placement``.
         last_fault: Description of the last fault, or ``None``.
@@ -57,6 +59,7 @@ class ControllerStatus:
     speed_bias_mps: float = 0.0
     surface_changes: int = 0
     boarding_steps: int = 0
+    overspeed_steps: int = 0
     fallbacks: dict[str, int] = field(default_factory=dict)
     last_fault: str | None = None
 

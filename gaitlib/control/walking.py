@@ -527,19 +527,39 @@ class WalkingController:
         return True
 
     def _watch_surface(self, out: OutputState, s: float) -> None:
-        """Mean stance-foot speed over s ∈ [0.05, 0.25]; at s = 0.25 a change of more than
-        ``surface_change_mps`` from the last step's raises this step's sagittal bound."""
+        """Median stance-foot speed over s ∈ [0.05, 0.25]; at s = 0.25 a change of more than
+        ``surface_change_mps`` from the last step's widens this step's sagittal range on the
+        side that recovers from it.
+
+        Measured on the 20° treadmill at 1.5 m/s (belt −1.4 m/s in x), where stance feet slip
+        early in stance: a foot that bounced for 20 ms (+0.2 m/s) pulled that step's mean to
+        −1.0 m/s. The median read −1.2 m/s there, and the next step's −1.4 m/s then passed for
+        a change back. With both sides widened, a −0.62 m offset was used at once and the
+        robot fell at 49.6 s; widening one side only, it walks the 50 s.
+        """
         window = self._surface_window
         if 0.05 <= s <= 0.25:
-            window[0] += float(out.stance_point_velocity_world_mps[0])
-            window[1] += 1
-        elif s > 0.25 and window[1] > 0:
-            speed = window[0] / window[1]
-            window[0] = window[1] = 0
+            window.append(float(out.stance_point_velocity_world_mps[0]))
+        elif s > 0.25 and window:
+            speed = float(np.median(window))
+            window.clear()
             previous, self._surface_speed_mps = self._surface_speed_mps, speed
             if previous is not None and abs(speed - previous) > self.config.surface_change_mps:
-                self._footholds.sagittal_bound_m = self.config.surface_change_offset_m
+                # A surface moving further forward than the last (onto a walkway) leaves the
+                # robot slow relative to it: shorter steps; one moving further back (off a
+                # walkway, onto a treadmill): longer steps. The other side keeps its bound,
+                # so a misread (a slipping foot) cannot open both.
+                faster = speed > previous
+                self._footholds.widen_sagittal(shorter=faster, longer=not faster)
                 self.status.surface_changes += 1
+
+    def _overspeed_mps(self) -> float:
+        """Last step's mean speed minus the speed aimed for (the gait's without a command)."""
+        measured = self._last_step_speed_mps
+        if measured is None:
+            return 0.0
+        target = self._target_mps()
+        return measured - (self._gait.speed_mps if target is None else target)
 
     def _speed_beyond_library(self) -> float:
         """Commanded speed minus the nearest speed the library has at the current incline."""
@@ -704,6 +724,10 @@ class WalkingController:
             # brakes itself further and fell backwards (measured). Placement and MPC steer the
             # rest of the way.
             speed = min(max(speed, measured - window), measured + window)
+            # But not up and away from the command: a robot far faster than it (just off a
+            # walkway) that took ever faster gaits, longer steps on top of the braking ones,
+            # braked to a standstill and fell backwards (measured).
+            speed = min(speed, max(self._target_mps(), self._gait.speed_mps))
         gait = self._nearest_gait(band.gait_incline_deg, speed)
         ladder = self._speed_ladders.get(gait.incline_deg)
         if ladder is not None and speed is not None:
@@ -776,8 +800,13 @@ class WalkingController:
             if out is not None:  # the swing foot stays where it is, plus the sagittal offset
                 alpha[_X, 2:] = out.y[_X]
             self._footholds.landing_speed_mps = boarding
-            self._footholds.sagittal_bound_m = self.config.surface_change_offset_m
-        self._surface_window = [0.0, 0]
+            self._footholds.widen_sagittal(shorter=True, longer=True)
+        if self._overspeed_mps() > self.config.overspeed_mps > 0:
+            # Much faster than aimed for (just off a walkway onto still ground): the braking
+            # direction gets the raised bound, the other keeps the usual one.
+            self._footholds.widen_sagittal(shorter=False, longer=True)
+            self.status.overspeed_steps += 1
+        self._surface_window: list[float] = []
         self._step_speed = [0.0, 0, 0.0]
         self._step_start_command_mps = self._command_mps or 0.0
         self._mpc_countdown = 0
