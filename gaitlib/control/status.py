@@ -32,7 +32,8 @@ class ControllerStatus:
         heading_error_rad: Pelvis yaw minus the start heading [rad].
         speed_bias_mps: Integral correction added to the commanded speed [m/s].
         surface_changes: Steps whose stance foot moved at another speed than the last's
-            (onto or off a moving surface; their sagittal bound is raised).
+            (onto or off a moving surface; their sagittal range widens on the side that
+            recovers from the change).
         boarding_steps: Steps taken back because their stance foot came down on a surface
             moving ``boarding_speed_mps`` or more faster than the last (onto a walkway).
         overspeed_steps: Steps started ``overspeed_mps`` or more faster than aimed for (off a

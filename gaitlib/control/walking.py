@@ -715,7 +715,8 @@ class WalkingController:
         for candidate in bands:
             if incline >= candidate.from_incline_deg:
                 band = candidate
-        speed = self._target_mps() if self.config.select_by_speed else None
+        target = self._target_mps() if self.config.select_by_speed else None
+        speed = target
         measured = self._last_step_speed_mps
         window = self.config.speed_ladder_window_mps
         if speed is not None and measured is not None:
@@ -727,7 +728,7 @@ class WalkingController:
             # But not up and away from the command: a robot far faster than it (just off a
             # walkway) that took ever faster gaits, longer steps on top of the braking ones,
             # braked to a standstill and fell backwards (measured).
-            speed = min(speed, max(self._target_mps(), self._gait.speed_mps))
+            speed = min(speed, max(target, self._gait.speed_mps))
         gait = self._nearest_gait(band.gait_incline_deg, speed)
         ladder = self._speed_ladders.get(gait.incline_deg)
         if ladder is not None and speed is not None:
