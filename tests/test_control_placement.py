@@ -9,12 +9,14 @@ and the momentum at the end of the next step is compared with what the law promi
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 from scipy.linalg import expm
 
+from gaitlib.control.gaits import Landing
 from gaitlib.control.placement import GRAVITY_MPS2, sagittal_offset
 
 MASS_KG, HEIGHT_M, STEP_S, HALF_STEP_M = 32.0, 0.85, 0.4, 0.12
@@ -110,3 +112,96 @@ def test_a_feedback_gain_below_one_leaves_that_share_of_the_deviation_and_none_o
     miss = _end_of_next_step(s, dx, dL, dv, landing, gain=gain) - target
     assert abs(open_loop) > 10.0
     assert miss == pytest.approx((1.0 - gain) * open_loop, abs=1e-6)
+
+
+# A landing uphill, as on the 20° gait at 1.5 m/s: the new foothold 0.21 m above the stance
+# foot, the CoM 0.9 m above it and rising at 0.58 m/s at touchdown; its forward speed is the
+# nominal orbit's at the end of the step (L = m (z v_h − x v_z)).
+_X_END, _L_END = _flow(np.array([-HALF_STEP_M, L0]), STEP_S)
+LANDING = Landing(
+    height_m=0.9,
+    vz_mps=0.58,
+    vh_mps=(_L_END + MASS_KG * 0.58 * _X_END) / (MASS_KG * 0.9),
+    rise_m=0.21,
+)
+UPHILL = SimpleNamespace(**vars(DOMAIN), landing=LANDING)
+
+
+def _next_step_end_uphill(x, L, offset, slope) -> float:
+    """L at the end of the next step after a touchdown on the slope, resimulated: the CoM
+    height and vertical speed are held at the landing's (the com_height output holds them), L
+    about the new foothold follows from the cross product, and the next step is the pendulum."""
+    x_end, L_end = _flow(np.array([x, L]), 0.0)
+    z, vz = LANDING.height_m, LANDING.vz_mps
+    vh = (L_end + MASS_KG * vz * x_end) / (MASS_KG * z)  # L = m (z v_h − x v_z)
+    step = np.array([2 * HALF_STEP_M + offset, 0.0, LANDING.rise_m + slope * offset])
+    L_plus = L_end + MASS_KG * np.cross(-step, np.array([vh, 0.0, vz]))[1]
+    return float(_flow(np.array([x_end - step[0], L_plus]), STEP_S)[1])
+
+
+def _uphill_miss(scale: float, slope: float, impact: float | None) -> float:
+    """End-of-next-step L minus the unperturbed touchdown's plus m H δv, for a deviation at
+    touchdown (s = 1) of ``scale`` × (3 cm, 10 kg·m²/s) and δv = scale × 0.2 m/s."""
+    x_n, L_n = _nominal(1.0)
+    reference = _next_step_end_uphill(x_n, L_n, 0.0, slope)
+    x, L, dv = x_n + 0.03 * scale, L_n + 10.0 * scale, 0.2 * scale
+    offset = sagittal_offset(UPHILL, _reduced(x, L), 1.0, STEP_S, dv, None, 0.0, 1.0, impact)
+    return _next_step_end_uphill(x, L, offset, slope) - reference - MASS_KG * HEIGHT_M * dv
+
+
+def test_the_impact_aware_law_meets_its_target_after_an_uphill_touchdown():
+    """The law's foothold brings the next step's end L to the unperturbed touchdown's plus
+    m H δv, exactly with the foothold's height held, and to second order when the foothold
+    moves up the 20° slope with the offset (the impact is then bilinear in offset and speed:
+    half the deviation, a quarter of the miss). The law that carries L over the impact
+    unchanged misses to first order (half the deviation, half the miss): about a quarter of
+    the 10 kg·m²/s excess is lost in the impact, it asks for too long a step, and the next step
+    ends short."""
+    assert abs(_uphill_miss(1.0, 0.0, 0.0)) < 1e-6
+    uphill = math.tan(math.radians(20.0))
+    aware = [_uphill_miss(scale, uphill, uphill) for scale in (1.0, 0.5)]
+    textbook = [_uphill_miss(scale, uphill, None) for scale in (1.0, 0.5)]
+    assert aware[1] == pytest.approx(aware[0] / 4, rel=0.05)
+    assert textbook[0] < -3.0
+    assert 0.4 < textbook[1] / textbook[0] < 0.6  # first order (its own bilinear part aside)
+    assert abs(aware[0]) < abs(textbook[0]) / 3
+
+
+def test_on_flat_ground_the_impact_aware_law_is_the_textbook_one():
+    """No rise and no vertical speed at touchdown: both laws give the same foothold."""
+    flat = SimpleNamespace(
+        **vars(DOMAIN), landing=Landing(height_m=0.85, vz_mps=0.0, vh_mps=1.0, rise_m=0.0)
+    )
+    x, L = _nominal(0.4) + np.array([0.02, -7.0])
+    aware = sagittal_offset(flat, _reduced(x, L), 0.4, STEP_S, 0.3, None, 0.5, 1.0, 0.0)
+    textbook = sagittal_offset(flat, _reduced(x, L), 0.4, STEP_S, 0.3, None, 0.5, 1.0, None)
+    assert aware == pytest.approx(textbook, abs=1e-12)
+
+
+def test_the_landing_is_the_gaits_end_of_step_by_its_outputs_and_finite_differences():
+    """The shipped 20° gait at 1.5 m/s: the landing's CoM height and foot rise are the stored
+    com_height and swing_foot_z outputs at the end of the step, and its CoM velocity is the
+    finite difference of the CoM over the last two samples (positions only)."""
+    import pinocchio as pin
+
+    from gaitlib.control.config import WalkingConfig
+    from gaitlib.control.gaits import ControlGait
+    from gaitlib.library import GaitLibrary
+    from gaitlib.model.cassie import load_cassie
+
+    robot = load_cassie()
+    library = GaitLibrary.open(Path(__file__).resolve().parents[1] / "library" / "walking.h5")
+    record = next(g for g in library if g.incline_deg == 20.0 and g.speed_mps == 1.5)
+    gait = ControlGait.from_gait(record, record.gait_id, robot, WalkingConfig().mpc)
+    model, data = robot.pinocchio, robot.pinocchio.createData()
+    for domain in record.domains:
+        landing = gait.domains[domain.stance.value].landing
+        outputs = np.asarray(domain.extras["outputs"])
+        assert landing.height_m == pytest.approx(outputs[-1, 4], abs=1e-6)
+        assert landing.rise_m == pytest.approx(outputs[-1, 7], abs=1e-6)
+        q, t = np.asarray(domain.q), np.asarray(domain.t)
+        com = [pin.centerOfMass(model, data, q[k]).copy() for k in (-2, -1)]
+        velocity = (com[1] - com[0]) / (t[-1] - t[-2])
+        assert landing.vh_mps == pytest.approx(velocity[0], abs=0.05)
+        assert landing.vz_mps == pytest.approx(velocity[2], abs=0.05)
+        assert landing.vz_mps > 0.4  # the CoM rises with the slope at touchdown

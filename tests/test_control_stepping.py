@@ -96,6 +96,63 @@ def test_the_speed_correction_integrates_the_step_mean_error_within_its_bound(co
     controller._command_mps = None
 
 
+def test_a_bias_that_drove_the_robot_past_the_command_unwinds(controller):
+    """A step far faster than commanded is a transient for a bias of zero or below, but a
+    positive bias (built while the robot walked slow) unwinds by the window's worth; and the
+    same the other way round."""
+    cfg = controller.config
+    window, gain = cfg.speed_integral_window_mps, cfg.speed_integral_gain
+    controller._command_mps = controller._step_start_command_mps = 1.5
+    ticks = 800
+    for bias, speed, expected in (
+        (0.0, 2.3, 0.0),  # a push forward, no bias: ignored
+        (-0.2, 2.3, -0.2),  # a bias the same way as the error: ignored
+        (0.42, 2.3, 0.42 - gain * window),  # wound up, and now 0.8 m/s fast: unwinds
+        (-0.3, 0.7, -0.3 + gain * window),  # and the other way round
+    ):
+        controller._speed_bias_mps = bias
+        controller._steps_beyond_window = 0
+        controller._step_speed = [speed * ticks, ticks, 1.5 * ticks]
+        controller._update_speed_bias()
+        assert controller._speed_bias_mps == pytest.approx(expected)
+    controller._command_mps = None
+
+
+def test_an_error_beyond_the_window_that_persists_is_integrated(controller):
+    """0.31 m/s slow step after step (the robot after the ramp to 2 m/s on 8°): the first
+    speed_integral_persist_steps − 1 steps pass for a transient, then each adds the window's
+    worth. One step back inside the window, or a ramp, starts the count again."""
+    cfg = controller.config
+    window, gain, persist = (
+        cfg.speed_integral_window_mps,
+        cfg.speed_integral_gain,
+        cfg.speed_integral_persist_steps,
+    )
+    assert persist > 1
+    controller._command_mps = controller._step_start_command_mps = 2.0
+    controller._speed_bias_mps, controller._steps_beyond_window = 0.0, 0
+    ticks = 800
+    slow = [1.69 * ticks, ticks, 2.0 * ticks]
+
+    def step(speed_sums, start=2.0):
+        controller._step_start_command_mps = start
+        controller._step_speed = list(speed_sums)
+        controller._update_speed_bias()
+        return controller._speed_bias_mps
+
+    for _ in range(persist - 1):
+        assert step(slow) == 0.0
+    assert step(slow) == pytest.approx(gain * window)
+    assert step(slow) == pytest.approx(2 * gain * window)
+    inside = step([1.9 * ticks, ticks, 2.0 * ticks])  # back inside the window: integrated
+    assert inside == pytest.approx(2 * gain * window + gain * 0.1)
+    assert all(step(slow) == inside for _ in range(persist - 1))
+    assert step(slow, start=1.5) == inside  # a ramp, with the count at persist − 1
+    assert all(step(slow) == inside for _ in range(persist - 1))
+    assert step(slow) == pytest.approx(inside + gain * window)
+    controller._command_mps = None
+
+
 def _two_gait_library(robot, path, a: dict, b: dict):
     info, gait = standing_gait(robot)
     gaits = [

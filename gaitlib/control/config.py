@@ -122,7 +122,11 @@ class WalkingConfig:
             off the back of the belt (measured).
         speed_integral_window_mps: Steps whose mean speed error exceeds this are transients
             (a surface change, a push) and are not integrated [m/s] (0.15 also froze the
-            integral at that 0.2 m/s deficit, measured).
+            integral at that 0.2 m/s deficit, measured), unless the error opposes the bias
+            or persists (``speed_integral_persist_steps``): then it is integrated at this
+            size.
+        speed_integral_persist_steps: An error beyond the window this many steps in a row,
+            the same way, is a bias after all [-].
         speed_ladder_window_mps: The ladder's gait is the one nearest the command but at most
             this far from the last step's measured mean speed, and never above both the
             command and the current gait's speed [m/s].
@@ -133,6 +137,10 @@ class WalkingConfig:
             correction of swing_foot_x, the part that removes the measured deviation from the
             gait (the commanded-speed and landing-speed terms are feedforward, not scaled);
             0 disables the sagittal placement [-].
+        impact_aware_placement: The sagittal law linearizes the impact about the gait's
+            landing (the CoM height and vertical speed held, L moved to the new foothold);
+            off, it carries L over the impact unchanged, which is exact on flat ground only
+            (``gaitlib.control.placement``).
         max_sagittal_offset_m: Bound on the sagittal foothold correction [m] (stepping onto a
             0.5 m/s walkway needs one step 0.41–0.45 m short: at 0.25 the robot fell
             backwards; at 0.7 the first steps after the weight shift overcorrected a 10 %
@@ -229,10 +237,12 @@ class WalkingConfig:
     speed_integral_gain: float = 0.3
     max_speed_bias_mps: float = 0.5
     speed_integral_window_mps: float = 0.3
+    speed_integral_persist_steps: int = 3
     speed_ladder_window_mps: float = 0.25
     terrain_height_correction: bool = True
     lateral_placement: bool = True
     sagittal_placement_gain: float = 1.0
+    impact_aware_placement: bool = True
     max_sagittal_offset_m: float = 0.45
     surface_change_offset_m: float = 0.7
     surface_change_mps: float = 0.2
@@ -342,6 +352,9 @@ class WalkingConfig:
             raise ConfigError(
                 "speed_ladder_max_rungs", self.speed_ladder_max_rungs, "an integer >= 1"
             )
+        persist = self.speed_integral_persist_steps
+        if not (isinstance(persist, int) and not isinstance(persist, bool) and persist >= 1):
+            raise ConfigError("speed_integral_persist_steps", persist, "an integer >= 1")
         if not (isinstance(self.mpc_period_ticks, int) and 1 <= self.mpc_period_ticks <= 100):
             raise ConfigError("mpc_period_ticks", self.mpc_period_ticks, "an integer in [1, 100]")
         if not (math.isfinite(self.stance_toe_ramp_s) and 0 <= self.stance_toe_ramp_s < 1):

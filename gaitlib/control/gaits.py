@@ -39,6 +39,7 @@ __all__ = [
     "REQUIRED_EXTRAS",
     "ControlDomain",
     "ControlGait",
+    "Landing",
     "LibraryRefusedError",
     "NominalSample",
     "bernstein_to_power",
@@ -137,6 +138,8 @@ class ControlDomain:
         placement: Lateral foot-placement table of this stance.
         yaw_samples_rad: Pelvis yaw at the samples [rad].
         swing_heading_samples_rad: Heading of the swing contact frame at the samples [rad].
+        landing: The nominal state at touchdown the sagittal foothold law linearizes its impact
+            about (``None``: the law carries L over the impact unchanged).
     """
 
     stance: str
@@ -150,6 +153,7 @@ class ControlDomain:
     placement: FootPlacementTable
     yaw_samples_rad: np.ndarray
     swing_heading_samples_rad: np.ndarray
+    landing: Landing | None = None
 
     def __post_init__(self) -> None:
         sag, lat = self.sagittal, self.lateral
@@ -184,6 +188,45 @@ class ControlDomain:
     def nominal_torque(self, s: float) -> np.ndarray:
         """Nominal actuator torques (10,) at phase ``s`` [N·m]."""
         return self.nominal(s).tau
+
+
+@dataclass(frozen=True)
+class Landing:
+    """The gait's nominal state at the end of a step, where the swing foot lands (world
+    frame of the gait, x forward).
+
+    Attributes:
+        height_m: CoM height above the stance contact point (the ``com_height`` output) [m].
+        vz_mps: CoM vertical velocity [m/s].
+        vh_mps: CoM forward velocity [m/s].
+        rise_m: Height of the swing contact point above the stance one (``swing_foot_z``) [m].
+    """
+
+    height_m: float
+    vz_mps: float
+    vh_mps: float
+    rise_m: float
+
+    @classmethod
+    def at(
+        cls, robot: CassieModel, q: np.ndarray, v: np.ndarray, stance_frame: str, swing_frame: str
+    ) -> Landing:
+        """From a configuration and velocity of the design model (Pinocchio). The CoM velocity
+        is the model's, not the reduced model's θ̇_c = L/(m r_c²): that one counts the
+        centroidal angular momentum as CoM motion (5 % more forward speed at 1.5 m/s)."""
+        model = robot.pinocchio
+        data = model.createData()
+        pin.centerOfMass(model, data, q, v)
+        com, vcom = data.com[0], data.vcom[0]
+        pin.updateFramePlacements(model, data)
+        stance = data.oMf[model.getFrameId(stance_frame)].translation
+        swing = data.oMf[model.getFrameId(swing_frame)].translation
+        return cls(
+            float(com[2] - stance[2]),
+            float(vcom[2]),
+            float(vcom[0]),
+            float(swing[2] - stance[2]),
+        )
 
 
 @dataclass(frozen=True)
@@ -315,6 +358,13 @@ def _control_domain(domain, stance, T, robot, mpc_config, gait) -> ControlDomain
         lateral=steps[Plane.LATERAL],
         mpc=mpc,
         placement=placement,
+        landing=Landing.at(
+            robot,
+            q[-1],
+            np.asarray(domain.v, dtype=float)[-1],
+            domain.contact_frame,
+            _other_foot(domain.contact_frame, stance),
+        ),
     )
 
 

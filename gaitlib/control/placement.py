@@ -22,6 +22,25 @@ s = 1), so the targets stay smooth:
   ``sagittal_placement_gain`` scales the feedback on the measured deviation (δx_end and the
   δL_end of the state) only; the v_land and δv terms are feedforward.
 
+  The formula above carries δL over the impact unchanged, which holds on flat ground. With
+  ``impact_aware_placement`` the law linearizes the impact instead, about the gait's landing
+  (:class:`~gaitlib.control.gaits.Landing`): the ``com_height`` output holds the CoM height z
+  and its vertical speed v_z at their nominal values, so a deviation of L is one of the
+  forward speed, δv_h = (δL + m v_z δx)/(m z), and L about the new foothold (P_h, P_z) is
+  L − m (P_z v_h − P_h v_z). The foothold also moves up the estimated slope σ with the offset.
+  So δL⁺ = a δL_end + b δx_end + k δP with a = 1 − P_z/z, b = −m v_z P_z/z and
+  k = m (v_z − σ v_h), and the law becomes
+
+      δP = ((mHℓ S + C b) δx_end + C a δL_end − m H (C v_land + δv)) / (mHℓ S − C k)
+
+  (S, C = sinh, cosh of ℓT). On flat ground P_z = 0 and v_z ≈ 0: the two laws agree. Uphill
+  the foot lands above the stance foot and a = 0.85 at 1 m/s and 0.78 at 1.5 m/s on 20° (0.87
+  at 2 m/s on 8°): part of a faster end of step is lost in the impact. The formula above then
+  asked too much: its one-step map has an eigenvalue of −0.62 on 20° at 1.5 m/s (−0.33 on 8°
+  at 2 m/s), and with the MPC at its bound for most of the step the footholds alternated long
+  and short between the legs until the robot fell (measured, MuJoCo 4.0.1, ground → 20°
+  treadmill at 40.8 s).
+
 Footholds are recomputed until ``placement_freeze_phase`` and then held: a late change whips the
 swing foot, and the swing leg's momentum feeds back into the measured L (measured). They are
 low-passed with ``placement_filter_s`` and bounded: ±``max_sagittal_offset_m`` sagittally,
@@ -143,6 +162,7 @@ class FootholdPlanner:
                     nominal,
                     self.landing_speed_mps,
                     cfg.sagittal_placement_gain,
+                    slope if cfg.impact_aware_placement else None,
                 )
                 low, high = self.sagittal_range_m
                 offset = min(max(offset, low), high) if math.isfinite(offset) else 0.0
@@ -165,11 +185,14 @@ def sagittal_offset(
     sample: NominalSample | None = None,
     landing_speed_mps: float = 0.0,
     gain: float = 1.0,
+    slope: float | None = None,
 ) -> float:
     """ALIP one-step-ahead correction of swing_foot_x [m] (module docstring); ``dv`` is the
     commanded minus the gait's speed and ``landing_speed_mps`` the landing surface's speed
     relative to the stance foot's [m/s]. ``gain`` scales the feedback on the measured
-    deviation only; the terms for ``dv`` and ``landing_speed_mps`` are feedforward."""
+    deviation only; the terms for ``dv`` and ``landing_speed_mps`` are feedforward. With
+    ``slope`` (tan of the estimated incline) and a domain that has a ``landing``, the impact is
+    linearized about it; with ``slope=None`` L is carried over the impact unchanged."""
     m = domain.sagittal.mass_kg
     sample = sample if sample is not None else domain.nominal(s)
     theta_n, L_n, r_n = sample.theta_sagittal_rad, sample.L_sagittal, sample.r_sagittal_m
@@ -183,6 +206,15 @@ def sagittal_offset(
     dx_end = c * dx + sh / (m * H * ell) * dL
     dL_end = m * H * ell * sh * dx + c * dL
     C, S = math.cosh(ell * T), math.sinh(ell * T)
-    feedback = dx_end + C * dL_end / (m * H * ell * S)
-    feedforward = -(C * landing_speed_mps + dv) / (ell * S)
+    pendulum = m * H * ell * S  # ∂(L at the end of the next step)/∂(CoM offset at its start)
+    a, b, k = 1.0, 0.0, 0.0  # δL⁺ = a δL_end + b δx_end + k δP
+    landing = getattr(domain, "landing", None)
+    if slope is not None and landing is not None:
+        z, vz = landing.height_m, landing.vz_mps
+        a = 1.0 - landing.rise_m / z
+        b = -m * vz * landing.rise_m / z
+        k = m * (vz - slope * landing.vh_mps)
+    denominator = pendulum - C * k
+    feedback = ((pendulum + C * b) * dx_end + C * a * dL_end) / denominator
+    feedforward = -m * H * (C * landing_speed_mps + dv) / denominator
     return gain * feedback + feedforward

@@ -298,6 +298,7 @@ class WalkingController:
         """Clear what the controller learns while walking (construction and ``reset``)."""
         self._incline = 0.0
         self._speed_bias_mps = 0.0
+        self._steps_beyond_window = 0  # signed: consecutive steps with an error beyond it
         self._last_step_speed_mps: float | None = None
         self._surface_speed_mps: float | None = None
         self._swing_spring_rad = 0.0
@@ -580,16 +581,36 @@ class WalkingController:
         return self._command_mps + self._speed_bias_mps
 
     def _update_speed_bias(self) -> None:
-        """Integrate the ended step's mean command − mean speed (``speed_integral_gain``)."""
+        """Integrate the ended step's mean command − mean speed (``speed_integral_gain``),
+        except during a command ramp; an error beyond ``speed_integral_window_mps`` counts,
+        at the window's size, only if it unwinds the bias or has persisted
+        ``speed_integral_persist_steps`` steps."""
         speed_sum, ticks, command_sum = self._step_speed
         cfg = self.config
         if ticks == 0 or self._command_mps is None:
             return
-        error = (command_sum - speed_sum) / ticks
-        if abs(error) > cfg.speed_integral_window_mps:  # a transient, not a model bias
-            return
         if abs(self._command_mps - self._step_start_command_mps) > 0.05:
-            return  # a ramp: lagging it is not a model bias (wound up, it overshot 2 m/s)
+            # a ramp: lagging it is not a model bias (wound up, it overshot 2 m/s)
+            self._steps_beyond_window = 0
+            return
+        error = (command_sum - speed_sum) / ticks
+        window = cfg.speed_integral_window_mps
+        if abs(error) > window:
+            # A transient (a surface change, a push), not a model bias, unless it persists or
+            # unwinds the bias; those are integrated at the window's size. Measured: ground →
+            # 20° treadmill, a +0.42 m/s bias, built while the robot walked 0.1-0.2 m/s slow,
+            # stayed put while it sped up to 2.4 m/s, and it fell; after the ramp to 2 m/s
+            # on 8°, the robot walked 0.31 m/s slow step after step, the integral ignored it
+            # and the robot drifted off the back of the belt.
+            same = self._steps_beyond_window * error > 0
+            count = abs(self._steps_beyond_window) + 1 if same else 1
+            self._steps_beyond_window = int(math.copysign(count, error))
+            persistent = count >= cfg.speed_integral_persist_steps
+            if not persistent and error * self._speed_bias_mps >= 0.0:
+                return
+            error = math.copysign(window, error)
+        else:
+            self._steps_beyond_window = 0
         bound = cfg.max_speed_bias_mps
         bias = self._speed_bias_mps + cfg.speed_integral_gain * error
         self._speed_bias_mps = min(max(bias, -bound), bound)
