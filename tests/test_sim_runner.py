@@ -197,3 +197,15 @@ def test_an_agility_style_user_mjcf_loads_and_stands(tmp_path):
     assert not metrics["model"]["generated"] and metrics["model"]["source"] == str(path)
     assert not metrics["fell"]
     assert metrics["max_connect_error_m"] < 1e-3
+
+
+def test_metrics_name_files_of_the_checkout_relative_to_it(tmp_path):
+    """Results committed under docs/ must not carry the path of the machine that ran them;
+    a file outside the checkout keeps its path."""
+    from gaitlib.sim.runner import _shown
+
+    root = Path(__file__).resolve().parents[1]
+    scenario = root / "recipes" / "scenarios" / "treadmill_flat_0.5mps.toml"
+    assert _shown(scenario) == "recipes/scenarios/treadmill_flat_0.5mps.toml"
+    outside = tmp_path / "scenario.toml"
+    assert _shown(outside) == str(outside)

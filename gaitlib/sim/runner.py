@@ -412,17 +412,29 @@ def _speed_error(rows: np.ndarray, dt_log: float) -> float:
     return float(np.mean(np.abs(averaged - cmd)))
 
 
+_CHECKOUT = Path(__file__).resolve().parents[2]
+
+
+def _shown(path) -> str:
+    """A path as the metrics record it: relative to the source checkout when inside it (so
+    that results committed under docs/ do not name the machine that ran them), else as is."""
+    try:
+        return Path(path).resolve().relative_to(_CHECKOUT).as_posix()
+    except ValueError:
+        return str(path)
+
+
 def _metrics(scenario, cassie, controller_name, seed, log, fall, simulated, wall, dt) -> dict:
     rows = np.array(log.rows) if log.rows else np.zeros((0, len(_COLUMNS)))
     return {
         "schema": METRICS_SCHEMA,
         "schema_version": METRICS_VERSION,
         "scenario": scenario.name,
-        "scenario_file": str(scenario.path) if scenario.path else None,
+        "scenario_file": _shown(scenario.path) if scenario.path else None,
         "controller": controller_name,
         "seed": seed,
         "model": {
-            "source": str(cassie.source),
+            "source": _shown(cassie.source),
             "generated": cassie.generated,
             "sha256": cassie.sha256,
             "timestep_s": dt,
