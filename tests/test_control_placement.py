@@ -117,7 +117,7 @@ def test_a_feedback_gain_below_one_leaves_that_share_of_the_deviation_and_none_o
 # A landing uphill, as on the 20° gait at 1.5 m/s: the new foothold 0.21 m above the stance
 # foot, the CoM 0.9 m above it and rising at 0.58 m/s at touchdown; its forward speed is the
 # nominal orbit's at the end of the step (L = m (z v_h − x v_z)).
-_X_END, _L_END = _flow(np.array([-HALF_STEP_M, L0]), STEP_S)
+_X_END, _L_END = _nominal(1.0)
 LANDING = Landing(
     height_m=0.9,
     vz_mps=0.58,
@@ -128,15 +128,15 @@ UPHILL = SimpleNamespace(**vars(DOMAIN), landing=LANDING)
 
 
 def _next_step_end_uphill(x, L, offset, slope) -> float:
-    """L at the end of the next step after a touchdown on the slope, resimulated: the CoM
-    height and vertical speed are held at the landing's (the com_height output holds them), L
-    about the new foothold follows from the cross product, and the next step is the pendulum."""
-    x_end, L_end = _flow(np.array([x, L]), 0.0)
+    """L at the end of the next step after a touchdown on the slope from (x, L) at the end of
+    this one, resimulated: the CoM height and vertical speed are held at the landing's (the
+    com_height output holds them), L about the new foothold follows from the cross product,
+    and the next step is the pendulum."""
     z, vz = LANDING.height_m, LANDING.vz_mps
-    vh = (L_end + MASS_KG * vz * x_end) / (MASS_KG * z)  # L = m (z v_h − x v_z)
+    vh = (L + MASS_KG * vz * x) / (MASS_KG * z)  # L = m (z v_h − x v_z)
     step = np.array([2 * HALF_STEP_M + offset, 0.0, LANDING.rise_m + slope * offset])
-    L_plus = L_end + MASS_KG * np.cross(-step, np.array([vh, 0.0, vz]))[1]
-    return float(_flow(np.array([x_end - step[0], L_plus]), STEP_S)[1])
+    L_plus = L + MASS_KG * np.cross(-step, np.array([vh, 0.0, vz]))[1]
+    return float(_flow(np.array([x - step[0], L_plus]), STEP_S)[1])
 
 
 def _uphill_miss(scale: float, slope: float, impact: float | None) -> float:
