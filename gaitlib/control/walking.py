@@ -754,18 +754,18 @@ class WalkingController:
         ladder = self._speed_ladders.get(gait.incline_deg)
         if ladder is not None and speed is not None:
             # A few rungs per step at most: speed changes become gradual gait changes.
-            target = min(range(len(ladder)), key=lambda i: abs(ladder[i].speed_mps - speed))
+            rung = min(range(len(ladder)), key=lambda i: abs(ladder[i].speed_mps - speed))
             current = next((i for i, g in enumerate(ladder) if g is self._gait), None)
             if current is not None:
                 most = self.config.speed_ladder_max_rungs
-                target = current + max(-most, min(most, target - current))
+                rung = current + max(-most, min(most, rung - current))
                 # Hysteresis: a target between two rungs flipped the gait every step.
                 if (
                     abs(ladder[current].speed_mps - speed)
                     < 0.75 * self.config.speed_ladder_step_mps
                 ):
-                    target = current
-            gait = ladder[target]
+                    rung = current
+            gait = ladder[rung]
         if abs(gait.incline_deg - band.gait_incline_deg) > 0.5:
             self.status.count(
                 "gait_missing",
