@@ -228,7 +228,7 @@ def test_table_query_takes_under_five_microseconds(table):
     assert min(runs) / number < 5e-6
 
 
-_SHIPPED = Path(__file__).resolve().parents[1] / "library" / "walking.h5"
+_SHIPPED = Path(__file__).resolve().parents[2] / "library" / "walking.h5"
 
 
 @pytest.mark.skipif(not _SHIPPED.exists(), reason="no shipped gait library")

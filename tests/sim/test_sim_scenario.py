@@ -19,7 +19,7 @@ from gaitlib.sim.scenario import (
     load_scenario,
 )
 
-RECIPES = Path(__file__).resolve().parent.parent / "recipes" / "scenarios"
+RECIPES = Path(__file__).resolve().parents[2] / "recipes" / "scenarios"
 SHIPPED = sorted(RECIPES.glob("*.toml"))
 
 MINIMAL = """

@@ -26,9 +26,8 @@ from gaitlib.alip.compare import (
 from gaitlib.alip.placement_table import TABLE_ACCURACY_M, build_placement_table
 from gaitlib.alip.responses import alip_consistent, mpc_response
 from gaitlib.library import GaitLibrary
-from gaitlib.model.cassie import load_cassie
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 ALIP_L_RMS_BOUND = 0.5
 """RMS of L_ALIP − L_full per gait and plane [kg·m²/s] (measured ≤ 0.27, ranges 10–44)."""
@@ -47,11 +46,6 @@ def library() -> GaitLibrary:
     except LibraryNotFoundError as err:
         pytest.skip(str(err))
     return GaitLibrary.open(path)
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_cassie()
 
 
 @pytest.fixture(scope="module")

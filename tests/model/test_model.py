@@ -15,7 +15,6 @@ from gaitlib.errors import GaitlibError, ModelError, UnknownNameError
 from gaitlib.model.cassie import (
     CassieModel,
     internal_constraint_residual,
-    load_cassie,
     standing_configuration,
 )
 from gaitlib.model.convert import write_design_model
@@ -28,11 +27,6 @@ EXPECTED_JOINTS = [
     for side in ("left", "right")
     for j in ("hip-roll", "hip-yaw", "hip-pitch", "knee", "shin", "tarsus", "foot")
 ]
-
-
-@pytest.fixture(scope="module")
-def robot() -> CassieModel:
-    return load_cassie()
 
 
 def test_regenerating_from_the_installed_package_reproduces_the_shipped_files(tmp_path):

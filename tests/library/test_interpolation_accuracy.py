@@ -16,7 +16,7 @@ import pytest
 from gaitlib.library import GaitLibrary
 from gaitlib.library.interpolated import gait_at
 
-LIBRARY = Path(__file__).resolve().parents[1] / "library" / "paper.h5"
+LIBRARY = Path(__file__).resolve().parents[2] / "library" / "paper.h5"
 # Measured on the shipped library: 4.3e-3 (coefficients) and 3.7e-3 rad (joints); the bounds
 # leave a factor of two to five.
 ALPHA_BOUND = 0.01

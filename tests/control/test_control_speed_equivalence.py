@@ -33,7 +33,7 @@ from gaitlib.control.output_dynamics import OutputDynamics
 from gaitlib.control.state_map import StateMap
 from gaitlib.model.cassie import euler_from_rotation, load_cassie, standing_configuration
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 LIBRARY = ROOT / "library" / "paper.h5"
 RTOL = 1e-9
 
@@ -243,11 +243,6 @@ def reference_solve_inputs(out, ydd_desired, fixed_index, fixed_value, reference
 
 
 # --- states -------------------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def robot():
-    return load_cassie()
-
-
 def _random_states(robot, n: int = 6):
     """Seeded states near the standing pose: joints ±0.05 rad, base tilted, random rates."""
     standing = robot.to_pinocchio_q(standing_configuration(robot))

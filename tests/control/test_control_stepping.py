@@ -1,7 +1,7 @@
 """Step-level decisions of the walking controller: touchdown, speed correction, gait choice.
 
-Uses the structurally complete standing test gait of ``test_control`` (not a walking gait), so
-each decision is checked on its own, without a simulation.
+Uses the structurally complete standing test gait of ``tests/synthetic_gaits.py`` (not a
+walking gait), so each decision is checked on its own, without a simulation.
 """
 
 from __future__ import annotations
@@ -11,25 +11,20 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from test_control import _one, standing_gait
+from synthetic_gaits import single_gait, standing_gait
 
 from gaitlib.control.config import WalkingConfig
 from gaitlib.control.status import ControllerStatus
 from gaitlib.control.walking import WalkingController
 from gaitlib.errors import ConfigError
 from gaitlib.library import write_library
-from gaitlib.model.cassie import load_cassie, standing_configuration
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_cassie()
+from gaitlib.model.cassie import standing_configuration
 
 
 @pytest.fixture(scope="module")
 def controller(robot, tmp_path_factory):
     path = tmp_path_factory.mktemp("stepping") / "standing.h5"
-    write_library(path, *_one(standing_gait(robot)))
+    write_library(path, *single_gait(standing_gait(robot)))
     return WalkingController(path, robot=robot)
 
 

@@ -17,119 +17,22 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from synthetic_gaits import robot_state, single_gait, standing_gait, standing_q
 
-from gaitlib.alip import SyntheticGaitSpec, synthetic_gait
 from gaitlib.control.gaits import REQUIRED_EXTRAS, LibraryRefusedError
 from gaitlib.control.interface import RobotState
-from gaitlib.control.output_dynamics import OUTPUT_NAMES, OutputDynamics
+from gaitlib.control.output_dynamics import OutputDynamics
 from gaitlib.control.walking import WalkingController
-from gaitlib.library import DomainRecord, GaitRecord, ModelInfo, SolverStats, write_library
-from gaitlib.model.cassie import load_cassie, standing_configuration
+from gaitlib.library import write_library
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_cassie()
-
-
-def _standing_pin(robot) -> np.ndarray:
-    return robot.to_pinocchio_q(standing_configuration(robot))
-
-
-def standing_gait(robot, *, drop_extras: tuple[str, ...] = ()) -> tuple[ModelInfo, GaitRecord]:
-    """A two-domain test gait: standing pose at rest, outputs held, synthetic ALIP nominal."""
-    q = _standing_pin(robot)
-    dynamics = OutputDynamics(robot)
-    nominal = synthetic_gait(SyntheticGaitSpec(n_samples=11))
-    n = 11
-    s = np.linspace(0.0, 1.0, n)
-    domains = []
-    for k, stance in enumerate(("right", "left")):
-        y = dynamics.evaluate(q, np.zeros(robot.nv), stance).y
-        lateral_sign = -1.0 if stance == "left" else 1.0  # synthetic lateral is left stance
-        extras = {
-            "outputs": np.tile(y, (n, 1)),
-            "alip/theta_sagittal": np.interp(s, nominal.sagittal.s, nominal.sagittal.theta_rad),
-            "alip/L_sagittal": np.interp(s, nominal.sagittal.s, nominal.sagittal.L),
-            "alip/r_sagittal": np.interp(s, nominal.sagittal.s, nominal.sagittal.r_m),
-            "alip/rdot_sagittal": np.interp(s, nominal.sagittal.s, nominal.sagittal.rdot_mps),
-            "alip/theta_lateral": -lateral_sign
-            * np.interp(s, nominal.lateral.s, nominal.lateral.theta_rad),
-            "alip/L_lateral": -lateral_sign * np.interp(s, nominal.lateral.s, nominal.lateral.L),
-            "alip/r_lateral": np.interp(s, nominal.lateral.s, nominal.lateral.r_m),
-            "alip/rdot_lateral": np.interp(s, nominal.lateral.s, nominal.lateral.rdot_mps),
-        }
-        for name in drop_extras:
-            extras.pop(name)
-        domains.append(
-            DomainRecord(
-                stance=stance,
-                contact_frame=robot.description.contact(stance).frame,
-                t=0.4 * (k + s),
-                q=np.tile(q, (n, 1)),
-                v=np.zeros((n, robot.nv)),
-                a=np.zeros((n, robot.nv)),
-                tau=np.zeros((n, 10)),
-                wrench=np.zeros((n, 6)),
-                alpha=np.tile(y[:, None], (1, 6)),
-                extras=extras,
-            )
-        )
-    gait = GaitRecord(
-        gait_id="incline_00.0deg_speed_0.50mps",
-        incline_deg=0.0,
-        speed_mps=0.5,
-        step_duration_s=0.4,
-        bezier_degree=5,
-        phase="time",
-        friction_coefficient=0.6,
-        domains=tuple(domains),
-        solver=SolverStats("synthetic", 0, 0.0, 0.0, 0.0),
-        verification={"verified": False, "max_dynamics_residual": float("nan")},
-    )
-    info = ModelInfo(
-        name="cassie",
-        urdf_sha256=robot.urdf_sha256,
-        joint_names=robot.joint_names,
-        actuator_names=robot.actuator_names,
-        output_names=OUTPUT_NAMES,
-        armature=robot.armature,
-    )
-    return info, gait
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
 def library_path(robot, tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("control") / "standing.h5"
-    write_library(path, *_one(standing_gait(robot)))
+    write_library(path, *single_gait(standing_gait(robot)))
     return path
-
-
-def _one(pair):
-    info, gait = pair
-    return info, [gait]
-
-
-def robot_state(robot, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> RobotState:
-    """The RobotState a simulator would report for design state (q, v)."""
-    R = pin.Quaternion(q[6], q[3], q[4], q[5]).normalized().matrix()
-    joints = dict(zip(robot.joint_names, q[7:].tolist(), strict=True))
-    rates = dict(zip(robot.joint_names, v[6:].tolist(), strict=True))
-    for side in ("left", "right"):  # joints the design model does not have
-        for extra in ("heel-spring", "foot-crank", "plantar-rod"):
-            joints[f"{side}-{extra}"] = 0.0
-            rates[f"{side}-{extra}"] = 0.0
-    return RobotState(
-        time_s=t,
-        joint_position_rad=joints,
-        joint_velocity_radps=rates,
-        pelvis_position_in_world_m=q[0:3].copy(),
-        pelvis_quaternion_in_world=np.array([q[6], q[3], q[4], q[5]]),
-        pelvis_linear_velocity_in_world_mps=R @ v[0:3],
-        pelvis_angular_velocity_in_pelvis_radps=v[3:6].copy(),
-    )
 
 
 # --- isolation ----------------------------------------------------------------------------------
@@ -152,7 +55,7 @@ def test_a_library_without_the_nominal_alip_extras_is_refused_naming_them(robot,
     """Loading a gait that lacks alip/* extras raises LibraryRefusedError listing them."""
     path = tmp_path / "bad.h5"
     missing = ("alip/L_sagittal", "alip/theta_lateral")
-    write_library(path, *_one(standing_gait(robot, drop_extras=missing)))
+    write_library(path, *single_gait(standing_gait(robot, drop_extras=missing)))
     with pytest.raises(LibraryRefusedError) as info:
         WalkingController(path)
     message = str(info.value)
@@ -173,7 +76,7 @@ def test_a_file_that_is_not_a_library_is_refused(tmp_path):
 def test_the_tick_never_raises_and_stops_with_damping_on_bad_states(robot, library_path):
     """NaN, infinite, missing and absurd states give finite torques and are counted."""
     controller = WalkingController(library_path)
-    q = _standing_pin(robot)
+    q = standing_q(robot)
     good = robot_state(robot, q, np.zeros(robot.nv))
     controller.reset(good)
     torques = controller.step(good, 0.0)
@@ -209,7 +112,7 @@ def test_the_tick_never_raises_and_stops_with_damping_on_bad_states(robot, libra
 def test_a_state_far_outside_the_model_falls_back_instead_of_raising(robot, library_path):
     """Joint angles of 1e6 rad and rates of 1e9 rad/s still give finite torques."""
     controller = WalkingController(library_path)
-    q = _standing_pin(robot)
+    q = standing_q(robot)
     controller.reset(robot_state(robot, q, np.zeros(robot.nv)))
     q_bad = q.copy()
     q_bad[7:] = 1e6
@@ -222,7 +125,7 @@ def test_a_state_far_outside_the_model_falls_back_instead_of_raising(robot, libr
 def _constrained_state(robot, seed: int):
     """Standing pose and a random velocity that respects the stance and internal constraints."""
     rng = np.random.default_rng(seed)
-    q = _standing_pin(robot)
+    q = standing_q(robot)
     q[7:] += rng.normal(scale=0.02, size=14)
     dynamics = OutputDynamics(robot)
     out = dynamics.evaluate(q, np.zeros(robot.nv), "right")
@@ -305,7 +208,7 @@ def test_the_joint_correction_cancels_output_errors_to_first_order(robot):
 
 def test_outputs_of_the_standing_pose_have_the_documented_meaning(robot):
     """Standing: pelvis level, CoM ≈ 0.89 m above the stance sole, feet 0.26 m apart, soles flat."""
-    q = _standing_pin(robot)
+    q = standing_q(robot)
     y = OutputDynamics(robot).evaluate(q, np.zeros(robot.nv), "right").y
     assert abs(y[0]) < 1e-2 and abs(y[1]) < 0.05
     assert 0.8 < y[4] < 0.95

@@ -33,7 +33,7 @@ from gaitlib.bezier import (
 from gaitlib.errors import ConfigError
 
 DEGREES = range(1, 9)
-REPO_ROOT = Path(__file__).resolve().parents[1]
+REPO_ROOT = Path(__file__).resolve().parents[2]
 
 
 def random_alpha(seed: int, n_out: int, degree: int) -> np.ndarray:

@@ -18,7 +18,7 @@ from gaitlib.sim.runner import METRICS_SCHEMA, run_scenario, simulate
 from gaitlib.sim.scenario import scenario_from_dict
 from gaitlib.sim.standing import StandingController
 
-RECIPES = Path(__file__).resolve().parent.parent / "recipes" / "scenarios"
+RECIPES = Path(__file__).resolve().parents[2] / "recipes" / "scenarios"
 
 
 @pytest.fixture(scope="module")
@@ -204,7 +204,7 @@ def test_metrics_name_files_of_the_checkout_relative_to_it(tmp_path):
     a file outside the checkout keeps its path."""
     from gaitlib.sim.runner import _shown
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     scenario = root / "recipes" / "scenarios" / "treadmill_flat_0.5mps.toml"
     assert _shown(scenario) == "recipes/scenarios/treadmill_flat_0.5mps.toml"
     outside = tmp_path / "scenario.toml"

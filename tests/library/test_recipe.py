@@ -11,7 +11,7 @@ import pytest
 from gaitlib.errors import GaitlibError
 from gaitlib.library.recipe import RecipeError, load_recipe, parse_recipe
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def error_of(text: str) -> RecipeError:

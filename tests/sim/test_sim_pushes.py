@@ -23,7 +23,7 @@ from gaitlib.sim.pushes import (
 )
 from gaitlib.sim.scenario import Push, load_scenario
 
-RECIPES = Path(__file__).resolve().parent.parent / "recipes" / "scenarios"
+RECIPES = Path(__file__).resolve().parents[2] / "recipes" / "scenarios"
 FIXED = PushSweepConfig(align_to_mid_stance=False)
 
 

@@ -190,7 +190,7 @@ def test_the_landing_is_the_gaits_end_of_step_by_its_outputs_and_finite_differen
     from gaitlib.model.cassie import load_cassie
 
     robot = load_cassie()
-    library = GaitLibrary.open(Path(__file__).resolve().parents[1] / "library" / "walking.h5")
+    library = GaitLibrary.open(Path(__file__).resolve().parents[2] / "library" / "walking.h5")
     record = next(g for g in library if g.incline_deg == 20.0 and g.speed_mps == 1.5)
     gait = ControlGait.from_gait(record, record.gait_id, robot, WalkingConfig().mpc)
     model, data = robot.pinocchio, robot.pinocchio.createData()

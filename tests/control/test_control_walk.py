@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 WALKING = ROOT / "library" / "walking.h5"
 LIBRARIES = [WALKING] if WALKING.exists() else sorted((ROOT / "library").glob("*.h5"))
 

@@ -25,7 +25,7 @@ from gaitlib.library.manipulate import edit_gait
 from gaitlib.library.plots import plot_library
 from gaitlib.library.synthetic import synthetic_gait, synthetic_model
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DEV_LIBRARY = ROOT / "library" / "paper.h5"
 needs_dev_library = pytest.mark.skipif(
     not DEV_LIBRARY.is_file(), reason="the shipped library/paper.h5 is missing"
