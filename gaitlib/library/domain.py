@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
-from enum import Enum
 
 import numpy as np
 
@@ -18,13 +17,10 @@ from gaitlib.library.schema import (
     WRENCH_SIZE,
     check_path_name,
 )
+from gaitlib.side import Side
 
-
-class Stance(Enum):
-    """Which foot is on the ground during a domain."""
-
-    RIGHT = "right"
-    LEFT = "left"
+Stance = Side
+"""Which foot is on the ground during a domain (the package's :class:`~gaitlib.side.Side`)."""
 
 
 @dataclass(frozen=True, eq=False)

@@ -9,18 +9,9 @@ domain) are new :class:`HybridSystem` values, not new code: the transcription in
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import Enum
 
 from gaitlib.errors import ConfigError
-
-
-class Side(Enum):
-    LEFT = "left"
-    RIGHT = "right"
-
-    @property
-    def other(self) -> Side:
-        return Side.RIGHT if self is Side.LEFT else Side.LEFT
+from gaitlib.side import Side
 
 
 @dataclass(frozen=True)

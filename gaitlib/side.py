@@ -1,0 +1,32 @@
+"""Left and right: the one name for a leg, a stance foot or a swing foot in the whole package."""
+
+from __future__ import annotations
+
+from enum import Enum
+
+__all__ = ["SIDES", "Side"]
+
+
+class Side(Enum):
+    """A leg of the robot. The value is the prefix of its joint names (``left-knee``)."""
+
+    LEFT = "left"
+    RIGHT = "right"
+
+    @property
+    def other(self) -> Side:
+        """The opposite leg."""
+        return Side.RIGHT if self is Side.LEFT else Side.LEFT
+
+    def joint(self, name: str) -> str:
+        """The name of this leg's joint, actuator or frame ``name`` (``left-knee``)."""
+        return f"{self.value}-{name}"
+
+    @classmethod
+    def of(cls, value: Side | str) -> Side:
+        """``value`` as a :class:`Side` (a member or its string value)."""
+        return value if isinstance(value, Side) else cls(value)
+
+
+SIDES = (Side.LEFT, Side.RIGHT)
+"""Both legs, left first (the order of the model's joints and actuators)."""
