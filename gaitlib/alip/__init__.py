@@ -75,7 +75,14 @@ from gaitlib.alip.placement_table import (
     TableGridSpec,
     build_placement_table,
 )
-from gaitlib.alip.reduced_state import PlaneState, ReducedState, plane_axes, reduced_state
+from gaitlib.alip.reduced_state import (
+    PlaneState,
+    ReducedState,
+    WorldPlanes,
+    plane_axes,
+    reduced_state,
+    world_planes,
+)
 
 __all__ = [
     "PAPER_ANKLE_TORQUE_BOUND_NM",
@@ -114,6 +121,7 @@ __all__ = [
     "SyntheticGaitSpec",
     "TableFormatError",
     "TableGridSpec",
+    "WorldPlanes",
     "alip_rates",
     "build_placement_table",
     "euler_error",
@@ -128,4 +136,5 @@ __all__ = [
     "step_times",
     "synthetic_gait",
     "transfer_angular_momentum",
+    "world_planes",
 ]

@@ -16,6 +16,7 @@ projected on the plane (so that a point mass has ``L = m r² θ̇`` in both plan
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,7 +25,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from gaitlib.errors import ConfigError
 
-__all__ = ["PlaneState", "ReducedState", "plane_axes", "reduced_state"]
+__all__ = [
+    "PlaneState",
+    "ReducedState",
+    "WorldPlanes",
+    "plane_axes",
+    "reduced_state",
+    "world_planes",
+]
 
 
 @dataclass(frozen=True)
@@ -173,3 +181,55 @@ def _unit(field: str, vector: ArrayLike) -> NDArray[np.float64]:
     if not (np.isfinite(norm) and norm > 1e-12):
         raise ConfigError(field, vector, "a finite, non-zero 3-vector")
     return array / norm
+
+
+@dataclass(frozen=True)
+class WorldPlanes:
+    """θ, L, r in the sagittal and lateral planes of world x (forward) and z (up).
+
+    Attributes:
+        theta_sagittal_rad, L_sagittal, r_sagittal_m: Sagittal plane (normal +y).
+        theta_lateral_rad, L_lateral, r_lateral_m: Lateral plane (normal −x).
+        com_velocity_mps: CoM velocity relative to the contact point (3,) [m/s].
+    """
+
+    theta_sagittal_rad: float
+    L_sagittal: float
+    r_sagittal_m: float
+    theta_lateral_rad: float
+    L_lateral: float
+    r_lateral_m: float
+    com_velocity_mps: NDArray[np.float64]
+
+
+def world_planes(
+    mass_kg: float,
+    com_world_m: NDArray[np.float64],
+    linear_momentum: NDArray[np.float64],
+    angular_momentum_about_com: NDArray[np.float64],
+    contact_point_world_m: NDArray[np.float64],
+    contact_velocity_world_mps: NDArray[np.float64],
+) -> WorldPlanes:
+    """:func:`reduced_state`'s θ, L, r for gravity along −z and forward along world x, from
+    the centroidal momentum, without input checks (the runtime controller's 2 kHz tick).
+
+    The CoM velocity is taken relative to the contact point's (a belt's on a treadmill), so L
+    is the momentum about a point moving with the surface. With a contact at rest it equals
+    :func:`reduced_state` (tested).
+    """
+    m = mass_kg
+    vc = linear_momentum / m - contact_velocity_world_mps
+    rho = com_world_m - contact_point_world_m
+    k = angular_momentum_about_com
+    # L about the contact = k_G + rho × m v_c
+    Lx = k[0] + m * (rho[1] * vc[2] - rho[2] * vc[1])
+    Ly = k[1] + m * (rho[2] * vc[0] - rho[0] * vc[2])
+    return WorldPlanes(
+        math.atan2(rho[0], rho[2]),
+        Ly,
+        math.hypot(rho[0], rho[2]),
+        math.atan2(rho[1], rho[2]),
+        -Lx,
+        math.hypot(rho[1], rho[2]),
+        vc,
+    )

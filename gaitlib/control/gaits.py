@@ -24,16 +24,16 @@ import pinocchio as pin
 from gaitlib.alip import (
     AnkleTorqueMPC,
     FootPlacementTable,
-    LateralFootPlacement,
     MPCConfig,
     NominalStep,
     Plane,
     TableGridSpec,
-    build_placement_table,
 )
 from gaitlib.control.output_dynamics import OUTPUT_NAMES
+from gaitlib.control.table_cache import placement_table
 from gaitlib.errors import GaitlibError
 from gaitlib.model.cassie import CassieModel
+from gaitlib.side import Side
 
 __all__ = [
     "REQUIRED_EXTRAS",
@@ -127,7 +127,7 @@ class ControlDomain:
     """One stance domain of a gait, ready for the tick.
 
     Attributes:
-        stance: ``"left"`` or ``"right"``.
+        stance: The stance foot.
         alpha: Output control points (9 × (M+1)).
         mean_height_m: Mean nominal sagittal pendulum length (the constant-height ALIP's H) [m].
         phase_samples: Sample phases s ∈ [0, 1] of the stored trajectory.
@@ -142,7 +142,7 @@ class ControlDomain:
             about (``None``: the law carries L over the impact unchanged).
     """
 
-    stance: str
+    stance: Side
     alpha: np.ndarray
     mean_height_m: float
     phase_samples: np.ndarray
@@ -268,7 +268,7 @@ class ControlGait:
     incline_deg: float
     speed_mps: float
     step_duration_s: float
-    domains: Mapping[str, ControlDomain]
+    domains: Mapping[Side, ControlDomain]
 
     @classmethod
     def from_gait(
@@ -289,7 +289,7 @@ class ControlGait:
         T = float(gait.step_duration_s)
         domains = {}
         for domain in gait.domains:
-            stance = domain.stance.value
+            stance = Side.of(domain.stance)
             try:
                 domains[stance] = _control_domain(domain, stance, T, robot, mpc_config, gait)
             except GaitlibError as err:
@@ -303,7 +303,8 @@ class ControlGait:
         )
 
 
-def _control_domain(domain, stance, T, robot, mpc_config, gait) -> ControlDomain:
+def _control_domain(domain, side: Side, T, robot, mpc_config, gait) -> ControlDomain:
+    stance = side.value
     mass_kg = robot.total_mass
     alpha = np.array(domain.alpha, dtype=float)
     t = np.asarray(domain.t, dtype=float)
@@ -333,21 +334,16 @@ def _control_domain(domain, stance, T, robot, mpc_config, gait) -> ControlDomain
             mass_kg=mass_kg,
             step_vector_m=(float(end[horizontal]), float(end[7])),
         )
-    # The MPC's ±23 N·m bounds u = the ground moment about the contact point (it keeps the
-    # centre of pressure on the sole), not the toe motor torque, which the tick clips on its
-    # own. Bounding the toe torque instead (u* = the nominal toe torque's moment, 10-19 N·m
-    # less than the gait's ground moment on 15-20°) rolled feet and failed 10 of 22 rows.
+    # The MPC bounds the ground moment about the contact point: docs/decisions/0008-ankle.md
     mpc = AnkleTorqueMPC(mpc_config)
     mpc.build(steps[Plane.SAGITTAL])
     table_arrays = getattr(gait, "tables", {}).get(f"{PLACEMENT_TABLE}_{stance}")
     if table_arrays is not None:
         placement = FootPlacementTable.from_arrays(dict(table_arrays))
     else:
-        placement = build_placement_table(
-            LateralFootPlacement(steps[Plane.LATERAL]), TableGridSpec(n_time=13, n_L=17)
-        )
+        placement = placement_table(steps[Plane.LATERAL], TableGridSpec(n_time=13, n_L=17))
     return ControlDomain(
-        stance=stance,
+        stance=side,
         alpha=alpha,
         mean_height_m=float(np.mean(steps[Plane.SAGITTAL].r_m)),
         yaw_samples_rad=_pelvis_yaw(q),
@@ -370,7 +366,7 @@ def _control_domain(domain, stance, T, robot, mpc_config, gait) -> ControlDomain
 
 def _other_foot(frame: str, stance: str) -> str:
     """The swing foot's contact frame: ``frame`` with the stance side swapped."""
-    swing = "left" if stance == "right" else "right"
+    swing = Side(stance).other.value
     if not frame.startswith(stance):
         raise GaitlibError(f"contact frame {frame!r} does not name the {stance} stance")
     return swing + frame[len(stance) :]

@@ -43,6 +43,7 @@ from scipy.linalg import lapack
 from gaitlib.errors import ModelError
 from gaitlib.model.cassie import CassieModel
 from gaitlib.model.outputs import N_OUTPUTS, OUTPUT_NAMES
+from gaitlib.side import Side
 
 __all__ = ["N_OUTPUTS", "OUTPUT_NAMES", "OutputDynamics", "OutputState"]
 
@@ -212,6 +213,7 @@ class OutputDynamics:
             for c in robot.description.closures
         ]
         self._sides = {side: _Side(self, robot, side) for side in ("left", "right")}
+        self._sides.update({Side(k): v for k, v in list(self._sides.items())})  # Side or str
         # [B | −h] (nv × (n_u + 1)): the actuator selection and a column for the bias forces.
         n_u = len(self.actuator_indices)
         self._inputs = np.zeros((self.nv, n_u + 1))
@@ -244,7 +246,7 @@ class OutputDynamics:
         return self._contact[side]
 
     def evaluate(
-        self, q: np.ndarray, v: np.ndarray, stance: str, dynamics: bool = True
+        self, q: np.ndarray, v: np.ndarray, stance: Side | str, dynamics: bool = True
     ) -> OutputState:
         """Outputs, rates and ``ÿ = A u + b`` with ``stance`` (``"left"``/``"right"``) down.
 

@@ -19,11 +19,11 @@ s = 1), so the targets stay smooth:
   where ``v_land`` is how much faster the surface the foot lands on moves than the stance
   foot's (0 except in a boarding step onto a walkway): L about the new contact is taken
   relative to its velocity, so landing on a belt moving v_land faster lowers it by m H v_land.
-  ``sagittal_placement_gain`` scales the feedback on the measured deviation (δx_end and the
+  ``PlacementConfig.sagittal_gain`` scales the feedback on the measured deviation (δx_end and the
   δL_end of the state) only; the v_land and δv terms are feedforward.
 
   The formula above carries δL over the impact unchanged, which holds on flat ground. With
-  ``impact_aware_placement`` the law linearizes the impact instead, about the gait's landing
+  ``impact_aware`` the law linearizes the impact instead, about the gait's landing
   (:class:`~gaitlib.control.gaits.Landing`): the ``com_height`` output holds the CoM height z
   and its vertical speed v_z at their nominal values, so a deviation of L is one of the
   forward speed, δv_h = (δL + m v_z δx)/(m z), and L about the new foothold (P_h, P_z) is
@@ -41,9 +41,9 @@ s = 1), so the targets stay smooth:
   and short between the legs until the robot fell (measured, MuJoCo 4.0.1, ground → 20°
   treadmill at 40.8 s).
 
-Footholds are recomputed until ``placement_freeze_phase`` and then held: a late change whips the
+Footholds are recomputed until ``freeze_phase`` and then held: a late change whips the
 swing foot, and the swing leg's momentum feeds back into the measured L (measured). They are
-low-passed with ``placement_filter_s`` and bounded: ±``max_sagittal_offset_m`` sagittally,
+low-passed with ``filter_s`` and bounded: ±``max_sagittal_offset_m`` sagittally,
 widened on one side or both by :meth:`FootholdPlanner.widen_sagittal` (a surface change, a
 boarding step, an overspeed step).
 """
@@ -51,18 +51,69 @@ boarding step, an overspeed step).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from gaitlib.control.config import WalkingConfig
+from gaitlib.control import settings as st
 from gaitlib.control.gaits import ControlDomain, NominalSample
-from gaitlib.control.status import ControllerStatus
+from gaitlib.errors import ConfigError
+from gaitlib.model.outputs import Output
+from gaitlib.units import CONTROL_PERIOD_S, GRAVITY_MPS2
 
-__all__ = ["FootholdPlanner", "smoothstep"]
+__all__ = ["FootholdPlanner", "PlacementConfig", "sagittal_offset", "smoothstep"]
 
-GRAVITY_MPS2 = 9.80665
-DT_S = 0.0005  # the control period the filters are tuned for
-_X, _Y, _Z = 5, 6, 7  # swing foot output rows
+_X, _Y, _Z = Output.SWING_FOOT_X, Output.SWING_FOOT_Y, Output.SWING_FOOT_Z
+
+
+def _check_range(name: str, value: object) -> tuple[float, float]:
+    try:
+        low, high = (float(x) for x in value)  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        raise ConfigError(name, value, "(min, max) with 0 <= min < max [m]") from None
+    if not (math.isfinite(high) and 0.0 <= low < high):
+        raise ConfigError(name, value, "(min, max) with 0 <= min < max [m]")
+    return low, high
+
+
+@dataclass(frozen=True)
+class PlacementConfig:
+    """Settings of :class:`FootholdPlanner` and of the swing-height target."""
+
+    SECTION: ClassVar[str] = "placement"
+
+    lateral: bool = st.flag(True, "move swing_foot_y to the foot-placement table's foothold")
+    lateral_range_m: tuple[float, float] = st.custom(
+        (0.05, 0.6),
+        "allowed size of swing_foot_y at touchdown (min, max) [m]",
+        _check_range,
+        "0 <= min < max",
+    )
+    sagittal_gain: float = st.number(
+        1.0, "gain on the feedback part of the sagittal foothold law (0: off) [-]", low=0.0
+    )
+    impact_aware: bool = st.flag(
+        True, "the sagittal law linearizes the impact about the gait's landing"
+    )
+    max_sagittal_offset_m: float = st.number(
+        0.45, "bound on the sagittal foothold correction [m]", low=0.0
+    )
+    surface_change_offset_m: float = st.number(
+        0.7, "the bound, widened on one side after a surface change [m]", low=0.0
+    )
+    freeze_phase: float = st.number(
+        0.8, "footholds are held from this phase on [-]", low=0.0, high=1.0, low_open=True
+    )
+    filter_s: float = st.number(
+        0.02, "time constant of the footholds' low-pass filter [s]", low=0.0, low_open=True
+    )
+    terrain_height_correction: bool = st.flag(
+        True, "move the swing_foot_z target from the gait's slope onto the estimated one"
+    )
+
+    def __post_init__(self) -> None:
+        st.validate(self)
 
 
 def smoothstep(s: float) -> tuple[float, float, float]:
@@ -77,12 +128,14 @@ def smoothstep(s: float) -> tuple[float, float, float]:
 class FootholdPlanner:
     """Foothold offsets of one step (reset at every step start)."""
 
-    def __init__(self, config: WalkingConfig) -> None:
+    def __init__(self, config: PlacementConfig) -> None:
         self.config = config
         self.reset()
 
     def reset(self) -> None:
+        """A new step: no offsets, the usual sagittal bound, no landing speed or floor."""
         self.offset_x_m = self.offset_y_m = 0.0
+        self.lateral_foothold_m = 0.0
         bound = self.config.max_sagittal_offset_m
         self.sagittal_range_m = (-bound, bound)  # allowed sagittal offsets this step [m]
         self.landing_speed_mps = 0.0  # landing surface speed − stance surface speed [m/s]
@@ -107,21 +160,21 @@ class FootholdPlanner:
         y_end_m: float,
         speed_error_mps: float,
         targets: tuple[np.ndarray, np.ndarray, np.ndarray],
-        status: ControllerStatus,
         nominal: NominalSample | None = None,
         slope: float = 0.0,
-    ) -> None:
+    ) -> bool:
         """Update the offsets and add them to the targets ``(y_d, ẏ_d, ÿ_d)`` in place.
+
+        Returns whether the lateral table's query failed (the foothold then stays the gait's).
 
         Args:
             domain: The current stance domain.
-            reduced: Measured ALIP state (``.sagittal`` / ``.lateral`` with theta_rad, L, r_m).
+            reduced: Measured ALIP state (:class:`~gaitlib.alip.WorldPlanes`).
             s: Phase [-].
             T: Step duration [s].
             y_end_m: The current step's swing_foot_y target at s = 1 [m].
             speed_error_mps: Commanded minus gait speed [m/s].
             targets: Output targets and their first and second time derivatives.
-            status: Where the footholds are reported.
             nominal: ``domain.nominal(s)`` if the caller has it already.
             slope: tan of the estimated incline: the sagittal offset also moves the
                 swing_foot_z target by offset × slope, so the foot still lands on the slope
@@ -131,27 +184,29 @@ class FootholdPlanner:
         cfg = self.config
         yd, dyd, ddyd = targets
         w, dw, ddw = smoothstep(s)
-        a = DT_S / (DT_S + cfg.placement_filter_s)
-        update = s < cfg.placement_freeze_phase
-        if cfg.lateral_placement:
+        a = CONTROL_PERIOD_S / (CONTROL_PERIOD_S + cfg.filter_s)
+        update = s < cfg.freeze_phase
+        failed = False
+        if cfg.lateral:
             if update:
-                lateral = reduced.lateral
                 try:
-                    y_des = domain.placement.query(T * (1.0 - s), lateral.theta_rad, lateral.L)
+                    y_des = domain.placement.query(
+                        T * (1.0 - s), reduced.theta_lateral_rad, reduced.L_lateral
+                    )
                 except Exception:  # a broken table must not stop the tick
                     y_des = y_end_m
-                    status.count("placement", "lateral table query failed")
-                low, high = cfg.lateral_foothold_range_m
+                    failed = True
+                low, high = cfg.lateral_range_m
                 y_des = math.copysign(min(max(abs(y_des), low), high), y_end_m)
                 offset = y_des - y_end_m
                 self.offset_y_m += a * (
                     (offset if math.isfinite(offset) else 0.0) - self.offset_y_m
                 )
-            status.lateral_foothold_m = y_end_m + self.offset_y_m
+            self.lateral_foothold_m = y_end_m + self.offset_y_m
             yd[_Y] += self.offset_y_m * w
             dyd[_Y] += self.offset_y_m * dw / T
             ddyd[_Y] += self.offset_y_m * ddw / T**2
-        if cfg.sagittal_placement_gain > 0:
+        if cfg.sagittal_gain > 0:
             if update:
                 offset = sagittal_offset(
                     domain,
@@ -161,19 +216,19 @@ class FootholdPlanner:
                     speed_error_mps,
                     nominal,
                     self.landing_speed_mps,
-                    cfg.sagittal_placement_gain,
-                    slope if cfg.impact_aware_placement else None,
+                    cfg.sagittal_gain,
+                    slope if cfg.impact_aware else None,
                 )
                 low, high = self.sagittal_range_m
                 offset = min(max(offset, low), high) if math.isfinite(offset) else 0.0
                 if self.sagittal_floor_m is not None:
                     offset = max(offset, self.sagittal_floor_m)
                 self.offset_x_m += a * (offset - self.offset_x_m)
-            status.sagittal_offset_m = self.offset_x_m
             for row, scale in ((_X, 1.0), (_Z, slope)):
                 yd[row] += scale * self.offset_x_m * w
                 dyd[row] += scale * self.offset_x_m * dw / T
                 ddyd[row] += scale * self.offset_x_m * ddw / T**2
+        return failed
 
 
 def sagittal_offset(
@@ -198,9 +253,10 @@ def sagittal_offset(
     theta_n, L_n, r_n = sample.theta_sagittal_rad, sample.L_sagittal, sample.r_sagittal_m
     H = domain.mean_height_m
     ell = math.sqrt(GRAVITY_MPS2 / H)
-    sag = reduced.sagittal
-    dx = sag.r_m * math.sin(sag.theta_rad) - float(r_n) * math.sin(float(theta_n))
-    dL = sag.L - float(L_n)
+    dx = reduced.r_sagittal_m * math.sin(reduced.theta_sagittal_rad) - float(r_n) * math.sin(
+        float(theta_n)
+    )
+    dL = reduced.L_sagittal - float(L_n)
     t_left = T * (1.0 - s)
     c, sh = math.cosh(ell * t_left), math.sinh(ell * t_left)
     dx_end = c * dx + sh / (m * H * ell) * dL

@@ -24,6 +24,9 @@ class ControllerStatus:
         incline_estimate_deg: Filtered incline under the stance foot [deg].
         mpc_status: Status of the last MPC solve (``"off"`` when not used).
         ankle_moment_nm: Last MPC ankle moment u [N·m].
+        stance_ankle_demand_Nm: The stance toe's joint torque this tick before the MPC's bound
+            (what the controller asked of the ankle) [N·m].
+        stance_ankle_torque_Nm: The same after the bound (what it commanded) [N·m].
         sagittal_offset_m: Last sagittal foothold correction [m].
         lateral_foothold_m: Last lateral foothold (swing_foot_y target at s = 1) [m].
         output_error: Last output error y − y_d (9,).
@@ -51,6 +54,8 @@ class ControllerStatus:
     incline_estimate_deg: float = 0.0
     mpc_status: str = "off"
     ankle_moment_nm: float = 0.0
+    stance_ankle_demand_Nm: float = 0.0
+    stance_ankle_torque_Nm: float = 0.0
     sagittal_offset_m: float = 0.0
     lateral_foothold_m: float = 0.0
     output_error: np.ndarray = field(default_factory=lambda: np.zeros(len(OUTPUT_NAMES)))
@@ -65,5 +70,6 @@ class ControllerStatus:
     last_fault: str | None = None
 
     def count(self, kind: str, message: str) -> None:
+        """Count one fault of ``kind`` and keep ``message`` as the last fault."""
         self.fallbacks[kind] = self.fallbacks.get(kind, 0) + 1
         self.last_fault = f"t={self.time_s:.4f} s {kind}: {message}"

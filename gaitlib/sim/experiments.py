@@ -54,11 +54,11 @@ PAPER_EXPERIMENTS: tuple[tuple[str, str], ...] = (
 )
 PUSH_SCENARIO = "robust_pushes"  # the base of the push sweep (group 6), not a table row
 
-# Walking-controller settings per experiment (WalkingConfig fields); the rest use the defaults.
+# Walking-controller settings per experiment (WalkingConfig sections); the rest use the defaults.
 # The inclined treadmills and ground-to-treadmill runs walk on the library's gait for the
 # slope (the paper used its 4, 8, 15 and 20° gaits there); the continuous incline keeps the
 # paper's three bands (flat gait 0–7°, 8° gait 8–14°, 15° gait 15–20°), as the paper did.
-NEAREST_INCLINE = {"nearest_incline": True}
+NEAREST_INCLINE = {"gait_selection": {"nearest_incline": True}}
 CONTROLLER_OPTIONS: dict[str, dict[str, object]] = {
     name: NEAREST_INCLINE
     for group, name in PAPER_EXPERIMENTS
@@ -92,7 +92,8 @@ def _options(name: str) -> dict[str, object]:
 
 
 def _selection(name: str) -> str:
-    return "nearest incline" if _options(name).get("nearest_incline") else "paper bands"
+    nearest = _options(name).get("gait_selection", {}).get("nearest_incline")
+    return "nearest incline" if nearest else "paper bands"
 
 
 def _run_one(job) -> dict:
@@ -101,7 +102,7 @@ def _run_one(job) -> dict:
     if options and controller == "walking" and library is not None:
         from gaitlib.control import WalkingConfig, WalkingController
 
-        walking = WalkingController(library, config=WalkingConfig(**options))
+        walking = WalkingController(library, config=WalkingConfig.from_mapping(options))
         return run_scenario(load_scenario(path), walking, out_dir, seed, library=library)
     return simulate(path, library=library, controller=controller, out_dir=out_dir, seed=seed)
 

@@ -226,8 +226,12 @@ def test_on_the_gait_state_the_tick_returns_the_gait_torques(robot):
     files = sorted((ROOT / "library").glob("*.h5"))
     if not files:
         pytest.skip("no optimized gait library in library/ (the lead writes them)")
-    config = WalkingConfig(launch_duration_s=0.0, use_mpc=False, lateral_placement=False)
-    config = _replace(config, sagittal_placement_gain=0.0, heading_gain=0.0)
+    config = WalkingConfig().replace(
+        launch={"duration_s": 0.0},
+        ankle={"use_mpc": False},
+        placement={"lateral": False, "sagittal_gain": 0.0},
+        heading={"gain": 0.0},
+    )
     controller = WalkingController(files[0], config=config)
     gait = controller.library.gaits[controller.start_gait.gait_id]
     domain = gait.domains[0]
@@ -240,9 +244,3 @@ def test_on_the_gait_state_the_tick_returns_the_gait_torques(robot):
     joint = np.array([torques[n] for n in robot.actuator_names]) * controller.gear_ratios
     assert np.abs(controller.status.output_error).max() < 0.05
     np.testing.assert_allclose(joint, domain.tau[k], atol=0.05 * np.abs(domain.tau).max() + 2.0)
-
-
-def _replace(config, **changes):
-    import dataclasses
-
-    return dataclasses.replace(config, **changes)

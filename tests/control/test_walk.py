@@ -40,7 +40,7 @@ def test_weight_shift_and_first_step_complete_without_falling(tmp_path):
     from gaitlib.sim.scenario import load_scenario
 
     controller = WalkingController(LIBRARIES[0])
-    launch_s = controller.config.launch_duration_s
+    launch_s = controller.config.launch.duration_s
     path = tmp_path / "flat.toml"
     path.write_text(SCENARIO, encoding="utf-8")
     scenario = load_scenario(path)
@@ -90,7 +90,7 @@ def test_walks_flat_ground_at_the_gait_speed_without_falling(tmp_path):
     metrics = run_scenario(scenario, controller, tmp_path / "out", plots=False)
     assert not metrics["fell"], metrics["fall_reason"]
     assert controller.status.steps >= 6
-    walking_s = 4.0 - controller.config.launch_duration_s
+    walking_s = 4.0 - controller.config.launch.duration_s
     distance = metrics["distance_rel_surface_m"]["ground"]
     assert abs(distance - speed * walking_s) < 0.25 * speed * walking_s + 0.05
     assert max(headings) < 0.3  # the gait itself sways ±0.2 rad; no drift
@@ -126,7 +126,9 @@ def test_walks_a_treadmill_tilting_to_15_degrees_on_the_gait_for_the_estimated_s
     from gaitlib.sim.runner import run_scenario
     from gaitlib.sim.scenario import load_scenario
 
-    controller = WalkingController(LIBRARIES[0], config=WalkingConfig(nearest_incline=True))
+    controller = WalkingController(
+        LIBRARIES[0], config=WalkingConfig().replace(gait_selection={"nearest_incline": True})
+    )
     path = tmp_path / "incline.toml"
     path.write_text(INCLINE_15, encoding="utf-8")
     metrics = run_scenario(load_scenario(path), controller, tmp_path / "out", plots=False)

@@ -17,7 +17,8 @@ import pytest
 from scipy.linalg import expm
 
 from gaitlib.control.gaits import Landing
-from gaitlib.control.placement import GRAVITY_MPS2, sagittal_offset
+from gaitlib.control.placement import sagittal_offset
+from gaitlib.units import GRAVITY_MPS2
 
 MASS_KG, HEIGHT_M, STEP_S, HALF_STEP_M = 32.0, 0.85, 0.4, 0.12
 ELL = math.sqrt(GRAVITY_MPS2 / HEIGHT_M)
@@ -54,7 +55,7 @@ DOMAIN = SimpleNamespace(
 def _reduced(x: float, L: float):
     sample = _sample(x, L)
     return SimpleNamespace(
-        sagittal=SimpleNamespace(theta_rad=sample.theta_sagittal_rad, L=L, r_m=sample.r_sagittal_m)
+        theta_sagittal_rad=sample.theta_sagittal_rad, L_sagittal=L, r_sagittal_m=sample.r_sagittal_m
     )
 
 
@@ -192,7 +193,7 @@ def test_the_landing_is_the_gaits_end_of_step_by_its_outputs_and_finite_differen
     robot = load_cassie()
     library = GaitLibrary.open(Path(__file__).resolve().parents[2] / "library" / "walking.h5")
     record = next(g for g in library if g.incline_deg == 20.0 and g.speed_mps == 1.5)
-    gait = ControlGait.from_gait(record, record.gait_id, robot, WalkingConfig().mpc)
+    gait = ControlGait.from_gait(record, record.gait_id, robot, WalkingConfig().ankle.mpc)
     model, data = robot.pinocchio, robot.pinocchio.createData()
     for domain in record.domains:
         landing = gait.domains[domain.stance.value].landing

@@ -1,0 +1,79 @@
+"""SurfaceWatch on synthetic stance-foot speeds: surface changes and the boarding test."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gaitlib.control.surface_watch import SurfaceConfig, SurfaceWatch
+from gaitlib.units import CONTROL_PERIOD_S
+
+
+def _observe_step(watch: SurfaceWatch, speeds) -> object:
+    """One step's ticks over s ∈ [0, 0.3]; returns the change it reported, if any."""
+    watch.start_step()
+    change = None
+    for s, speed in zip(np.linspace(0.0, 0.3, len(speeds)), speeds, strict=True):
+        change = watch.observe(float(speed), float(s)) or change
+    return change
+
+
+def test_a_stance_foot_on_another_surface_is_a_change_once_per_step():
+    """A median stance-foot speed that jumps beyond change_mps from the last step's is a
+    change (faster: onto a walkway; slower: onto a treadmill); the same speed, a small drift
+    and a foot that bounces for a fifth of the window (+0.2 m/s on a −1.4 m/s belt, which
+    moves the mean by 0.3 m/s) are not."""
+    watch = SurfaceWatch(SurfaceConfig())
+    n = 61
+    bounce = [0.2 if 0.15 <= s < 0.19 else -1.4 for s in np.linspace(0.0, 0.3, n)]
+    expected = [None, None, True, None, False, None, None]
+    cases = ([0.0] * n, [0.02] * n, [0.8] * n, [0.8] * n, [-1.4] * n, bounce, [-1.4] * n)
+    for speeds, faster in zip(cases, expected, strict=True):
+        change = _observe_step(watch, speeds)
+        assert (change.faster if change is not None else None) == faster
+    window = [v for s, v in zip(np.linspace(0, 0.3, n), bounce, strict=True) if 0.05 <= s <= 0.25]
+    assert np.mean(window) > -1.4 + watch.config.change_mps
+
+
+def _first_candidate(watch: SurfaceWatch, speed_mps: float) -> float | None:
+    cfg = watch.config
+    for k in range(int((cfg.boarding_latest_s + 0.005) / CONTROL_PERIOD_S)):
+        gain = watch.boarding_candidate(k * CONTROL_PERIOD_S, speed_mps)
+        if gain is not None:
+            return k * CONTROL_PERIOD_S
+    return None
+
+
+def test_a_foot_carried_delta_v_faster_for_long_enough_is_a_boarding_candidate():
+    """From boarding_window_s on, after half that window on end Δv faster than the last
+    surface: a candidate; a smaller jump is none; no candidate without a known surface."""
+    watch = SurfaceWatch(SurfaceConfig())
+    cfg = watch.config
+    watch.start_step()
+    assert _first_candidate(watch, 1.2) is None  # no surface measured yet
+    watch.surface_speed_mps = 0.0
+    watch.start_step()
+    assert _first_candidate(watch, cfg.boarding_speed_mps - 0.1) is None
+    watch.start_step()
+    assert _first_candidate(watch, 1.2) == pytest.approx(cfg.boarding_window_s, abs=0.001)
+
+
+def test_a_boarding_step_and_the_next_are_not_checked_and_keep_the_belt_floor():
+    watch = SurfaceWatch(SurfaceConfig())
+    watch.surface_speed_mps = 0.0
+    watch.start_step()
+    step = watch.board(1.2, belt_foot_x_m=3.0)
+    assert step.gain_mps == 1.2 and watch.floor_x_m == 3.0
+    assert watch.start_step() == pytest.approx(1.2)  # the boarding step itself
+    assert _first_candidate(watch, 1.2) is None and watch.floor_x_m == 3.0
+    assert watch.start_step() == 0.0  # the step after it: still not checked
+    assert _first_candidate(watch, 1.2) is None and watch.floor_x_m == 3.0
+    assert watch.start_step() == 0.0  # then checked again, the floor gone
+    assert watch.floor_x_m is None and _first_candidate(watch, 1.2) is not None
+
+
+def test_boarding_is_off_at_zero_speed():
+    watch = SurfaceWatch(SurfaceConfig(boarding_speed_mps=0.0))
+    watch.surface_speed_mps = 0.0
+    watch.start_step()
+    assert _first_candidate(watch, 2.0) is None
