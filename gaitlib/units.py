@@ -5,6 +5,8 @@
   and simulated with it, so the reduced models and the controller use it too.
 * :data:`CONTROL_PERIOD_S`: Cassie's control period, 0.5 ms (the robot's 2 kHz loop); the
   simulator's time step and every per-tick filter of the controller are set from it.
+
+Why these values: ``docs/decisions/0002-units.md``.
 """
 
 from __future__ import annotations

@@ -38,10 +38,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from gaitlib.alip.height import check_positive
+from gaitlib.units import GRAVITY_MPS2
 
 __all__ = ["STANDARD_GRAVITY_MPS2", "ConstantHeightAlip", "alip_rates"]
 
-STANDARD_GRAVITY_MPS2 = 9.81
+STANDARD_GRAVITY_MPS2 = GRAVITY_MPS2  # the package's one value (gaitlib.units)
 """Gravitational acceleration used by default [m/s²] (Pinocchio's and MuJoCo's default)."""
 
 

@@ -205,20 +205,21 @@ class WorldPlanes:
 def world_planes(
     mass_kg: float,
     com_world_m: NDArray[np.float64],
-    linear_momentum: NDArray[np.float64],
+    com_velocity_world_mps: NDArray[np.float64],
     angular_momentum_about_com: NDArray[np.float64],
     contact_point_world_m: NDArray[np.float64],
     contact_velocity_world_mps: NDArray[np.float64],
 ) -> WorldPlanes:
     """:func:`reduced_state`'s θ, L, r for gravity along −z and forward along world x, from
-    the centroidal momentum, without input checks (the runtime controller's 2 kHz tick).
+    the CoM and the angular momentum about it, without input checks (the runtime
+    controller's 2 kHz tick).
 
     The CoM velocity is taken relative to the contact point's (a belt's on a treadmill), so L
     is the momentum about a point moving with the surface. With a contact at rest it equals
     :func:`reduced_state` (tested).
     """
     m = mass_kg
-    vc = linear_momentum / m - contact_velocity_world_mps
+    vc = com_velocity_world_mps - contact_velocity_world_mps
     rho = com_world_m - contact_point_world_m
     k = angular_momentum_about_com
     # L about the contact = k_G + rho × m v_c

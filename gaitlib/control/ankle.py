@@ -1,13 +1,12 @@
 """The stance ankle: the gait's toe torque plus the ALIP MPC's correction, on a schedule.
 
 The MPC (:class:`~gaitlib.alip.AnkleTorqueMPC`, one per gait domain) is solved every
-``mpc_period_ticks`` ticks and its correction of the ankle moment held in between (the
-paper's MPC ran on a second computer, slower than the 2 kHz loop); past s = 1 (waiting for a
-late touchdown) the last correction is held. For a commanded speed beyond the library's speeds
-at this incline the MPC aims L higher by m H δv, passed as a state offset (≈ cosh(ℓ t_left) of
-it). The correction fades in over ``toe_ramp_s`` after touchdown (the foot is barely loaded at
-impact) and the toe torque is bounded to the MPC's ±``torque_bound_nm``. The value before that
-bound is the *demand* (``docs/decisions/0008-ankle.md``).
+``mpc_period_ticks`` ticks and its correction of the ankle moment held in between; past s = 1
+(waiting for a late touchdown) the last correction is held. For a commanded speed beyond the
+library's speeds at this incline the MPC aims L higher by m H δv, passed as a state offset (≈
+cosh(ℓ t_left) of it). The correction fades in over ``toe_ramp_s`` after touchdown and the toe
+torque is bounded to the MPC's ±``torque_bound_nm``. The value before that bound is the *demand*
+(``docs/decisions/0008-ankle.md``).
 """
 
 from __future__ import annotations

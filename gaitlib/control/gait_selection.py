@@ -254,7 +254,7 @@ class GaitSelector:
                 most = cfg.speed_ladder_max_rungs
                 rung = now + max(-most, min(most, rung - now))
                 if abs(ladder[now].speed_mps - speed) < 0.75 * cfg.speed_ladder_step_mps:
-                    rung = now  # hysteresis: a target between two rungs flipped the gait
+                    rung = now  # hysteresis (record 0010)
             gait = ladder[rung]
         missing = None
         if abs(gait.incline_deg - band.gait_incline_deg) > 0.5:

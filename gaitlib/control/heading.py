@@ -1,11 +1,10 @@
 """Heading: turn the pelvis back to the start heading and land the swing foot along it.
 
-The nine outputs leave the heading free (without this the walking direction drifted until the
-robot walked 0.5 m/s sideways after 25 steps). The stance hip-yaw target turns the pelvis by
+The nine outputs leave the heading free. The stance hip-yaw target turns the pelvis by
 its yaw error (less the gait's own yaw sway); the swing hip-yaw target is corrected by the swing
 sole's own heading error, less the part the hip-yaw joint's tracking error explains, blended in
-over the step (on a slope the hip roll and pitch yaw the pitched foot:
-``docs/decisions/0007-heading.md``).
+over the step (on a slope the hip roll and pitch yaw the pitched foot). Why:
+``docs/decisions/0007-heading.md``.
 """
 
 from __future__ import annotations

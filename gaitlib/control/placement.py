@@ -33,19 +33,13 @@ s = 1), so the targets stay smooth:
 
       δP = ((mHℓ S + C b) δx_end + C a δL_end − m H (C v_land + δv)) / (mHℓ S − C k)
 
-  (S, C = sinh, cosh of ℓT). On flat ground P_z = 0 and v_z ≈ 0: the two laws agree. Uphill
-  the foot lands above the stance foot and a = 0.85 at 1 m/s and 0.78 at 1.5 m/s on 20° (0.87
-  at 2 m/s on 8°): part of a faster end of step is lost in the impact. The formula above then
-  asked too much: its one-step map has an eigenvalue of −0.62 on 20° at 1.5 m/s (−0.33 on 8°
-  at 2 m/s), and with the MPC at its bound for most of the step the footholds alternated long
-  and short between the legs until the robot fell (measured, MuJoCo 4.0.1, ground → 20°
-  treadmill at 40.8 s).
+  (S, C = sinh, cosh of ℓT). On flat ground P_z = 0 and v_z ≈ 0: the two laws agree; uphill
+  part of a faster end of step is lost in the impact, which the first law ignores.
 
-Footholds are recomputed until ``freeze_phase`` and then held: a late change whips the
-swing foot, and the swing leg's momentum feeds back into the measured L (measured). They are
-low-passed with ``filter_s`` and bounded: ±``max_sagittal_offset_m`` sagittally,
-widened on one side or both by :meth:`FootholdPlanner.widen_sagittal` (a surface change, a
-boarding step, an overspeed step).
+Footholds are recomputed until ``freeze_phase`` and then held, low-passed with ``filter_s``
+and bounded: ±``max_sagittal_offset_m`` sagittally, widened on one side or both by
+:meth:`FootholdPlanner.widen_sagittal` (a surface change, a boarding step, an overspeed step).
+Why these values and this law: ``docs/decisions/0012-footholds.md``.
 """
 
 from __future__ import annotations
@@ -177,9 +171,7 @@ class FootholdPlanner:
             targets: Output targets and their first and second time derivatives.
             nominal: ``domain.nominal(s)`` if the caller has it already.
             slope: tan of the estimated incline: the sagittal offset also moves the
-                swing_foot_z target by offset × slope, so the foot still lands on the slope
-                (a 0.25 m shorter step on 8° left the target 3.4 cm above the ground and the
-                touchdown was missed, measured).
+                swing_foot_z target by offset × slope, so the foot still lands on the slope.
         """
         cfg = self.config
         yd, dyd, ddyd = targets

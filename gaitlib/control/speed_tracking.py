@@ -1,11 +1,11 @@
 """Speed tracking: the commanded speed and the integral that corrects the gaits' speed error.
 
-The gaits walk a few per cent slower in MuJoCo than designed, so the speed aimed for is the
-command plus a bias, integrated once per step from the step's mean error (command − CoM speed
-along the slope relative to the stance foot). Steps during a command ramp do not count; a step
-whose error is beyond ``integral_window_mps`` is a transient (a surface change, a push) unless
-it unwinds the bias or has lasted ``integral_persist_steps`` steps the same way, and then it
-counts at the window's size. Why: ``docs/decisions/0004-speed-integral.md``.
+The speed aimed for is the command plus a bias, integrated once per step from the step's mean
+error (command − CoM speed along the slope relative to the stance foot). Steps during a command
+ramp do not count; a step whose error is beyond ``integral_window_mps`` is a transient (a
+surface change, a push) unless it unwinds the bias or has lasted ``integral_persist_steps``
+steps the same way, and then it counts at the window's size. Why:
+``docs/decisions/0004-speed-integral.md``.
 """
 
 from __future__ import annotations

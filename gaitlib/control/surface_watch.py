@@ -1,7 +1,7 @@
 """Surface watch: the speed of the surface under the stance foot, and stepping onto a walkway.
 
-* **Surface speed**: the median stance-foot speed over s ∈ [0.05, 0.25] of each step (a median,
-  because stance feet slip and bounce early in stance). A change of more than ``change_mps``
+* **Surface speed**: the median stance-foot speed over s ∈ [0.05, 0.25] of each step (a median:
+  the foot may slip or bounce early in stance). A change of more than ``change_mps``
   from the last step's is a :class:`SurfaceChange`: the step's sagittal range widens on the side
   that recovers from it (``docs/decisions/0005-surface-change.md``).
 * **Boarding step**: a new stance foot carried ``boarding_speed_mps`` (Δv) or more faster than

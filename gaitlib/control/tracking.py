@@ -9,9 +9,8 @@ gait's torques. The result is clipped to the joint torque limits. Gains:
 
 Before the outputs are evaluated the measured leg springs of the swing leg (both legs with
 ``rigid_stance_springs``) are replaced by the design model's rigid closure
-(:class:`RigidLegs`): feeding the measured knee-spring and tarsus angles of a swinging leg back
-through the outputs is non-collocated feedback across the springs and excites a ~25 Hz tarsus
-oscillation.
+(:class:`RigidLegs`): feeding the measured spring and tarsus angles of a swinging leg back
+through the outputs is non-collocated feedback across the springs (record 0009).
 """
 
 from __future__ import annotations

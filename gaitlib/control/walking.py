@@ -291,7 +291,7 @@ class WalkingController:
         data = self._momentum_data
         momentum = pin.computeCentroidalMomentum(self.robot.pinocchio, data, q, v)
         planes = world_planes(
-            self._mass, data.com[0], momentum.linear, momentum.angular,
+            self._mass, data.com[0], momentum.linear / self._mass, momentum.angular,
             out.stance_point_world_m, out.stance_point_velocity_world_mps,
         )  # fmt: skip
         slope = math.radians(self.incline.estimate_deg)

@@ -25,8 +25,9 @@ import numpy as np
 import pinocchio as pin
 
 from gaitlib.model.cassie import N_BASE, CassieModel
+from gaitlib.units import GRAVITY_MPS2
 
-GRAVITY = 9.81  # [m/s²], Pinocchio's default model.gravity magnitude
+GRAVITY = GRAVITY_MPS2  # [m/s²] (gaitlib.units: Pinocchio's default model.gravity magnitude)
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from gaitlib.alip import plane_axes, reduced_state
+from gaitlib.alip import plane_axes, reduced_state, world_planes
 from gaitlib.errors import ConfigError
 
 
@@ -144,3 +144,32 @@ def test_wrong_sizes_raise_config_error(humanoid):
     data = humanoid.createData()
     with pytest.raises(ConfigError, match=r"q\.shape"):
         reduced_state(humanoid, data, np.zeros(3), np.zeros(humanoid.nv), np.zeros(3))
+
+
+def test_the_controller_s_world_planes_equal_reduced_state(humanoid):
+    """world_planes (the tick's unchecked form, from the centroidal momentum) gives the θ, L, r
+    of reduced_state for a contact at rest; with a moving contact, L is about a point moving
+    with it (the CoM velocity relative to the contact's)."""
+    data = humanoid.createData()
+    for q, v, contact in random_states(humanoid, 5, seed=7):
+        reference = reduced_state(humanoid, data, q, v, contact)
+        momentum = pin.computeCentroidalMomentum(humanoid, data, q, v)
+        mass = float(data.mass[0])
+        planes = world_planes(
+            mass, data.com[0], momentum.linear / mass, momentum.angular, contact, np.zeros(3)
+        )
+        for ours, theirs in (
+            (planes.theta_sagittal_rad, reference.sagittal.theta_rad),
+            (planes.L_sagittal, reference.sagittal.L),
+            (planes.r_sagittal_m, reference.sagittal.r_m),
+            (planes.theta_lateral_rad, reference.lateral.theta_rad),
+            (planes.L_lateral, reference.lateral.L),
+            (planes.r_lateral_m, reference.lateral.r_m),
+        ):
+            assert ours == pytest.approx(theirs, rel=1e-12, abs=1e-12)
+        belt = np.array([0.7, 0.0, 0.0])
+        moving = world_planes(
+            mass, data.com[0], momentum.linear / mass, momentum.angular, contact, belt
+        )
+        rho = data.com[0] - contact
+        assert moving.L_sagittal - planes.L_sagittal == pytest.approx(mass * rho[2] * -0.7)
