@@ -8,6 +8,7 @@ rate and acceleration are zero at every knot and bounded in between: over a segm
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -102,3 +103,28 @@ class Profile:
     def extremes(self) -> tuple[float, float]:
         values = [v for _, v in self.knots]
         return min(values), max(values)
+
+    def constant_spans(self, end_s: float) -> list[tuple[float, float, float]]:
+        """Spans ``(t0_s, t1_s, value)`` over ``[0, end_s]`` on which the profile is constant.
+
+        Two consecutive knots with the same value bound a span, so do the time before the first
+        knot and after the last (cut at ``end_s``); touching spans of one value merge.
+        """
+        knots = self.knots
+        spans = []
+        if knots[0][0] > 0:
+            spans.append((0.0, knots[0][0], knots[0][1]))
+        for (t0, v0), (t1, v1) in itertools.pairwise(knots):
+            if v0 == v1:
+                spans.append((t0, t1, v0))
+        spans.append((knots[-1][0], max(end_s, knots[-1][0]), knots[-1][1]))
+        merged: list[tuple[float, float, float]] = []
+        for t0, t1, v in spans:
+            t0, t1 = min(t0, end_s), min(t1, end_s)
+            if t1 <= t0:
+                continue
+            if merged and merged[-1][2] == v and merged[-1][1] >= t0:
+                merged[-1] = (merged[-1][0], t1, v)
+            else:
+                merged.append((t0, t1, v))
+        return merged

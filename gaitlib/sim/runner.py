@@ -6,8 +6,11 @@ controller reads a :class:`~gaitlib.control.interface.RobotState` (with the scen
 noise) and returns motor torques, the moving surfaces are driven, pushes are applied and the
 world steps.
 
-A fall ends the run: the pelvis lower than 0.55 m above the surface under it, or any contact
-between the ground and a robot body other than the two feet.
+A fall ends the run: the pelvis lower than 0.55 m above the surface under it, tilted more than
+40° from the vertical, or any contact between a surface and a robot body other than the two
+feet (the thresholds of :class:`gaitlib.sim.criteria.Thresholds`). What the pass criteria need
+is recorded along the way (:mod:`gaitlib.sim.recording`) and their verdict goes into the
+metrics.
 
 Outputs in ``out_dir``: ``metrics.json`` (schema ``gaitlib.sim.metrics`` version 1, keys with
 units; see ``docs/simulation.md``), ``timeseries.csv`` (100 Hz), ``pelvis.png``,
@@ -29,21 +32,29 @@ import mujoco
 import numpy as np
 
 from gaitlib.control.interface import Controller, RobotState
+from gaitlib.sim.criteria import Thresholds, evaluate
 from gaitlib.sim.errors import SimulationError
 from gaitlib.sim.model import MujocoCassie, load_mujoco_model
-from gaitlib.sim.names import FOOT_BODIES, SIDES, TOE_MOTORS
+from gaitlib.sim.names import SIDES, TOE_MOTORS
 from gaitlib.sim.pose import connect_errors
+from gaitlib.sim.recording import (
+    CriteriaRecorder,
+    pelvis_tilt_rad,
+    speed_along_heading,
+    stance_ankle_demand,
+)
 from gaitlib.sim.scenario import Scenario, load_scenario
 from gaitlib.sim.video import OffscreenVideo
 from gaitlib.sim.world import World
 
 METRICS_SCHEMA = "gaitlib.sim.metrics"
-METRICS_VERSION = 1
-FALL_HEIGHT_M = 0.55
-ANKLE_TORQUE_BAND_NM = 23.0  # the paper's MPC bound on the stance ankle torque
+METRICS_VERSION = 1  # "passed", "failure_reasons", "criteria" added; no key changed meaning
+THRESHOLDS = Thresholds()
+FALL_HEIGHT_M = THRESHOLDS.min_pelvis_height_m
+FALL_TILT_RAD = math.radians(THRESHOLDS.max_pelvis_tilt_deg)
+ANKLE_TORQUE_BAND_NM = THRESHOLDS.ankle_band_Nm  # the paper's MPC bound on the stance ankle
 LOG_HZ = 100.0
 SPEED_WINDOW_S = 1.0  # averaging window of the speed error
-MIN_FLIGHT_S = 0.05  # a foot must be off the ground this long before a touchdown counts
 
 
 # --- controllers by name ----------------------------------------------------------------------
@@ -155,43 +166,8 @@ class _Log:
     max_stance_ankle: dict[str, float] = field(default_factory=lambda: dict.fromkeys(SIDES, 0.0))
     distance: dict[str, float] = field(default_factory=dict)
     time_on: dict[str, float] = field(default_factory=dict)
-    touchdowns: dict[str, int] = field(default_factory=lambda: dict.fromkeys(SIDES, 0))
+    touchdowns: dict[str, int] = field(default_factory=dict)  # by side, from the recorder
     max_connect_error_m: float = 0.0
-
-
-class _Contacts:
-    """Which feet touch the ground, and whether anything else of the robot does."""
-
-    def __init__(self, world: World) -> None:
-        m = world.model
-        self._ground = world.ground_geoms
-        self._foot = {m.body(name).id: side for side, name in zip(SIDES, FOOT_BODIES, strict=True)}
-        self._geom_body = m.geom_bodyid
-        self._root = m.body_rootid
-        self._pelvis = world.pelvis
-        self._model = m
-
-    def scan(self, d: mujoco.MjData) -> tuple[dict[str, bool], str | None]:
-        feet = dict.fromkeys(SIDES, False)
-        bad = None
-        for i in range(d.ncon):
-            c = d.contact[i]
-            g1, g2 = int(c.geom1), int(c.geom2)
-            if g1 in self._ground:
-                other = g2
-            elif g2 in self._ground:
-                other = g1
-            else:
-                continue
-            body = int(self._geom_body[other])
-            if self._root[body] != self._pelvis:
-                continue  # something else on the ground (a test box)
-            side = self._foot.get(body)
-            if side is not None:
-                feet[side] = True
-            elif bad is None:
-                bad = mujoco.mj_id2name(self._model, mujoco.mjtObj.mjOBJ_BODY, body)
-        return feet, bad
 
 
 def _apply(
@@ -285,10 +261,12 @@ def run_scenario(
     world.place_robot(cassie.standing_qpos)
     rng = np.random.default_rng(seed)
     sensors = _Sensors(world, scenario, rng)
-    contacts = _Contacts(world)
     actuators = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i): i for i in range(m.nu)}
     low = np.where(m.actuator_ctrllimited, m.actuator_ctrlrange[:, 0], -np.inf)
     high = np.where(m.actuator_ctrllimited, m.actuator_ctrlrange[:, 1], np.inf)
+    recorder = CriteriaRecorder(world, scenario, list(actuators), np.maximum(-low, high))
+    heading_rad = math.radians(scenario.robot.start_heading_deg)
+    gantry = scenario.gantry
     gear = m.actuator_gear[:, 0].copy()
     toe = {side: actuators[name] for side, name in zip(SIDES, TOE_MOTORS, strict=True)}
     set_command = getattr(controller, "set_command", None)
@@ -297,7 +275,6 @@ def run_scenario(
     n_steps = round(scenario.duration_s / dt)
     log_every = max(1, round(1.0 / (LOG_HZ * dt)))
     log = _Log()
-    in_flight_since: dict[str, float | None] = dict.fromkeys(SIDES, None)
     fall: dict | None = None
     video = OffscreenVideo(world, out_dir / "video.mp4") if render else None
 
@@ -314,6 +291,8 @@ def run_scenario(
         for push in scenario.pushes:
             if push.active(t):
                 d.xfrc_applied[world.pelvis, :3] += push.force_N
+        if gantry is not None:
+            d.xfrc_applied[world.pelvis, 0] += gantry.force_x_N(float(d.qpos[0]))
         world.drive(t)
         mujoco.mj_step(m, d)
 
@@ -321,11 +300,9 @@ def run_scenario(
         t = d.time
         x = float(d.qpos[0])
         height, surface = world.surface_height_under(x, t)
-        # Along the surface, as commands and gait speeds are meant (horizontal alone reads
-        # cos(incline) slow: 6 % on 20°).
         slope = surface.incline_rad(t)
         v_surface = surface.velocity_along(t)
-        v_rel = float(d.qvel[0]) * math.cos(slope) + float(d.qvel[2]) * math.sin(slope) - v_surface
+        v_rel = speed_along_heading(d.qvel[0:3], v_surface, slope, heading_rad)  # as commanded
         log.distance[surface.name] = log.distance.get(surface.name, 0.0) + v_rel * dt
         log.time_on[surface.name] = log.time_on.get(surface.name, 0.0) + dt
         joint_torque = gear * d.actuator_force
@@ -333,19 +310,29 @@ def run_scenario(
             log.max_joint_torque[name] = max(
                 log.max_joint_torque.get(name, 0.0), abs(float(joint_torque[i]))
             )
-        feet, bad = contacts.scan(d)
+        feet, bad = recorder.contacts(d, t)
         for side in SIDES:
             if feet[side]:
                 log.max_stance_ankle[side] = max(
                     log.max_stance_ankle[side], abs(float(joint_torque[toe[side]]))
                 )
-                since = in_flight_since[side]
-                if since is not None and t - since >= MIN_FLIGHT_S:
-                    log.touchdowns[side] += 1
-                in_flight_since[side] = None
-            elif in_flight_since[side] is None:
-                in_flight_since[side] = t
         pelvis_height = float(d.qpos[2]) - height
+        # Sampled at the log rate, and at the step that ends the run (a pelvis drop is seen).
+        tilt = 0.0
+        if step % log_every == 0 or pelvis_height < FALL_HEIGHT_M:
+            tilt = pelvis_tilt_rad(d.qpos[3:7])
+            recorder.sample(
+                t,
+                height_m=pelvis_height,
+                quat_wxyz=d.qpos[3:7],
+                lateral_m=abs(float(d.qpos[1])) - 0.5 * surface.width_m,
+                speed_rel_mps=v_rel,
+                command_mps=scenario.robot.speed_profile_mps.value(t),
+                feet=feet,
+                toe_torque_Nm={side: float(joint_torque[toe[side]]) for side in SIDES},
+                demand=stance_ankle_demand(controller),
+                requested=torques,
+            )
         if step % log_every == 0:
             connect = float(connect_errors(m, d).max()) if m.neq else 0.0
             log.max_connect_error_m = max(log.max_connect_error_m, connect)
@@ -375,12 +362,23 @@ def run_scenario(
             }
         elif bad is not None:
             fall = {"time_s": t, "reason": f"{bad} touched the ground"}
+        elif tilt > FALL_TILT_RAD:
+            fall = {
+                "time_s": t,
+                "reason": f"pelvis tilted {math.degrees(tilt):.0f}° "
+                f"(> {THRESHOLDS.max_pelvis_tilt_deg:g}°)",
+            }
         if fall is not None:
             break
     wall = time.perf_counter() - wall0
     simulated = (step + 1) * dt
 
+    log.touchdowns = recorder.touchdowns_by_side()
     metrics = _metrics(scenario, cassie, controller_name, seed, log, fall, simulated, wall, dt)
+    verdict = evaluate(recorder.run_log(scenario, simulated), THRESHOLDS)
+    metrics["passed"] = verdict.passed
+    metrics["failure_reasons"] = verdict.reasons
+    metrics["criteria"] = verdict.to_dict()["criteria"]
     metrics["video"] = (
         video.finish() if video is not None else {"written": False, "reason": "not requested"}
     )

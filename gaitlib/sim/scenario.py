@@ -2,9 +2,10 @@
 
 A scenario is a row of surfaces along the world x axis (stationary ground, possibly inclined;
 treadmills whose belt speed and incline follow profiles; moving walkways), the robot's start
-position and commanded speed relative to the surface under it, pushes on the pelvis, sensor
-noise, errors of the simulated robot's model (mass and spring stiffness scales), a duration and
-a seed. The file format is documented in ``docs/scenarios.md``;
+position, heading and commanded speed relative to the surface under it, the sole friction,
+pushes on the pelvis and a gantry's tug, sensor noise, errors of the simulated robot's model
+(mass and spring stiffness scales), the course of surfaces the robot must keep to, a duration
+and a seed. The file format is documented in ``docs/scenarios.md``;
 :func:`load_scenario` reads one and every error names the file and the key.
 
 Surfaces and their conventions are in :mod:`gaitlib.sim.surface`, profiles in
@@ -17,12 +18,12 @@ import itertools
 import math
 import tomllib
 from dataclasses import dataclass, field
-from enum import Enum
 from pathlib import Path
 from typing import Any
 
 from gaitlib.errors import ConfigError
 from gaitlib.sim.errors import ScenarioError
+from gaitlib.sim.gantry import Gantry
 from gaitlib.sim.profile import Profile
 from gaitlib.sim.surface import (
     MAX_INCLINE_ACCEL_DEGPS2,
@@ -31,11 +32,14 @@ from gaitlib.sim.surface import (
     Surface,
     SurfaceKind,
 )
+from gaitlib.sim.toml_reader import TableReader, wrap_config_error
 
 __all__ = [
     "MAX_INCLINE_ACCEL_DEGPS2",
     "MAX_INCLINE_DEG",
     "MODEL_SCALE_RANGE",
+    "SCHEMA_VERSIONS",
+    "Gantry",
     "ModelScaling",
     "Pivot",
     "Push",
@@ -48,7 +52,12 @@ __all__ = [
     "scenario_from_dict",
 ]
 
-SCHEMA_VERSION = 1
+# Readable versions; 1.1 adds robot.start_y_m, start_heading_deg, sole_friction, course and
+# [gantry]. A 1.0 file (schema_version = 1) using them is refused.
+SCHEMA_VERSIONS = (1, 1.1)
+SCHEMA_VERSION = SCHEMA_VERSIONS[-1]
+MAX_HEADING_DEG = 90.0
+SOLE_FRICTION_RANGE = (0.1, 2.0)  # sliding friction coefficients a scenario may give the soles
 MAX_DURATION_S = 600.0
 MAX_ROBOT_SPEED_MPS = 3.0
 LEVEL_TOL_DEG = 1e-6
@@ -127,14 +136,36 @@ class RobotSetup:
     Attributes:
         start_x_m: Pelvis start x [m]; the robot stands on the surface there.
         speed_profile_mps: Commanded forward speed relative to the surface under it [m/s].
+        start_y_m: Pelvis start y [m].
+        start_heading_deg: Start heading, a turn of the standing robot about the vertical
+            (positive towards +y) [deg]; the walking controller holds the heading it starts
+            with, so the robot walks that way.
+        sole_friction: Sliding friction coefficient of the two soles [-]; ``None`` keeps the
+            model's own (1.0 on gaitlib's Cassie). MuJoCo uses the larger coefficient of a
+            contact pair, so the surfaces' ``friction`` must not exceed it for it to count.
     """
 
     start_x_m: float = 0.0
     speed_profile_mps: Profile = field(default_factory=lambda: Profile.constant(0.0))
+    start_y_m: float = 0.0
+    start_heading_deg: float = 0.0
+    sole_friction: float | None = None
 
     def __post_init__(self) -> None:
-        if not math.isfinite(self.start_x_m):
-            raise ConfigError("start_x_m", self.start_x_m, "a finite number [m]")
+        for key in ("start_x_m", "start_y_m"):
+            if not math.isfinite(getattr(self, key)):
+                raise ConfigError(key, getattr(self, key), "a finite number [m]")
+        if not (math.isfinite(self.start_heading_deg) and abs(self.start_heading_deg) <= 90):
+            raise ConfigError(
+                "start_heading_deg", self.start_heading_deg, f"within ±{MAX_HEADING_DEG:g} deg"
+            )
+        low, high = SOLE_FRICTION_RANGE
+        if self.sole_friction is not None and not (
+            math.isfinite(self.sole_friction) and low <= self.sole_friction <= high
+        ):
+            raise ConfigError(
+                "sole_friction", self.sole_friction, f"a coefficient in [{low:g}, {high:g}]"
+            )
         low, high = self.speed_profile_mps.extremes()
         if max(abs(low), abs(high)) > MAX_ROBOT_SPEED_MPS:
             raise ConfigError(
@@ -156,6 +187,8 @@ class Scenario:
     seed: int = 0
     description: str = ""
     path: Path | None = None
+    course: tuple[str, ...] = ()
+    gantry: Gantry | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.duration_s) and 0 < self.duration_s <= MAX_DURATION_S):
@@ -194,6 +227,40 @@ class Scenario:
                 self.robot.start_x_m,
                 f"a surface at rest at t = 0 ({start.name} moves)",
             )
+        if abs(self.robot.start_y_m) > 0.5 * start.width_m:
+            raise ConfigError(
+                "robot.start_y_m", self.robot.start_y_m, f"a point on {start.name} (|y| ≤ width/2)"
+            )
+        if self.course:
+            unknown = [n for n in self.course if n not in names]
+            if unknown:
+                raise ConfigError("course", unknown[0], f"names of surfaces ({', '.join(names)})")
+            xs = [self.surface(n).start_x_m for n in self.course]
+            if xs != sorted(xs) or len(set(self.course)) != len(self.course):
+                raise ConfigError("course", list(self.course), "distinct surfaces in x order")
+            if self.course[0] != start.name:
+                raise ConfigError(
+                    "course", list(self.course), f"a course that starts on {start.name}"
+                )
+
+    def surface(self, name: str) -> Surface:
+        """The surface called ``name`` (KeyError if none)."""
+        for surface in self.surfaces:
+            if surface.name == name:
+                return surface
+        raise KeyError(name)
+
+    @property
+    def course_names(self) -> tuple[str, ...]:
+        """Surfaces the robot must keep to, in the order it meets them: ``course`` if given,
+        else the surface it starts on and every surface ahead of it (+x), so that a surface
+        behind the start is never on it."""
+        if self.course:
+            return self.course
+        start = self.surface_at(self.robot.start_x_m, 0.0)
+        assert start is not None  # checked in __post_init__
+        ahead = [s for s in self.surfaces if s.start_x_m >= start.start_x_m]
+        return tuple(s.name for s in sorted(ahead, key=lambda s: s.start_x_m))
 
     def surface_at(self, x: float, t: float) -> Surface | None:
         """The surface under world ``x`` at time ``t``, or ``None`` over a gap."""
@@ -223,6 +290,8 @@ _TOP_KEYS = {
     "pushes",
     "noise",
     "model",
+    "course",
+    "gantry",
 }
 _SURFACE_KEYS = {
     "name",
@@ -237,94 +306,15 @@ _SURFACE_KEYS = {
     "pivot",
     "friction",
 }
-_ROBOT_KEYS = {"start_x_m", "speed_profile"}
+_ROBOT_KEYS = {"start_x_m", "speed_profile", "start_y_m", "start_heading_deg", "sole_friction"}
+_GANTRY_KEYS = {"free_until_x_m", "full_at_x_m", "max_force_N"}
+# Keys that need schema_version 1.1, by the table they are in ("" for the top level).
+_KEYS_SINCE_1_1 = {
+    "": {"course", "gantry"},
+    "robot": {"start_y_m", "start_heading_deg", "sole_friction"},
+}
 _NOISE_KEYS = set(SensorNoise.__dataclass_fields__)
 _MODEL_KEYS = set(ModelScaling.__dataclass_fields__)
-
-
-class _Reader:
-    """Typed access to a TOML table that reports errors with the file and the dotted key."""
-
-    def __init__(self, path: Path | None) -> None:
-        self.path = path
-
-    def fail(self, key: str, reason: str) -> ScenarioError:
-        return ScenarioError(self.path, key, reason)
-
-    def table(self, data: dict, where: str, allowed: set[str]) -> dict:
-        if not isinstance(data, dict):
-            raise self.fail(where, f"must be a table, found {type(data).__name__}")
-        unknown = sorted(set(data) - allowed)
-        if unknown:
-            prefix = f"{where}." if where else ""
-            raise self.fail(
-                prefix + unknown[0],
-                f"unknown key {unknown[0]!r}; allowed: {', '.join(sorted(allowed))}",
-            )
-        return data
-
-    def number(self, data: dict, key: str, where: str, default: float | None = None) -> float:
-        if key not in data:
-            if default is None:
-                raise self.fail(where + key, "missing (a number is required)")
-            return default
-        value = data[key]
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.fail(where + key, f"must be a number, found {value!r}")
-        return float(value)
-
-    def string(self, data: dict, key: str, where: str, default: str | None = None) -> str:
-        if key not in data:
-            if default is None:
-                raise self.fail(where + key, "missing (a string is required)")
-            return default
-        value = data[key]
-        if not isinstance(value, str):
-            raise self.fail(where + key, f"must be a string, found {value!r}")
-        return value
-
-    def profile(self, data: dict, key: str, where: str, default: float = 0.0) -> Profile:
-        if key not in data:
-            return Profile.constant(default)
-        raw = data[key]
-        if not isinstance(raw, list) or not raw:
-            raise self.fail(where + key, f"must be a list of [t, value] pairs, found {raw!r}")
-        knots = []
-        for i, pair in enumerate(raw):
-            if (
-                not isinstance(pair, list)
-                or len(pair) != 2
-                or any(isinstance(v, bool) or not isinstance(v, int | float) for v in pair)
-            ):
-                raise self.fail(
-                    f"{where}{key}[{i}]", f"must be a pair of numbers [t, value], found {pair!r}"
-                )
-            knots.append((float(pair[0]), float(pair[1])))
-        try:
-            return Profile(tuple(knots))
-        except ConfigError as err:
-            raise self.fail(
-                f"{where}{key}{err.field}", f"{err.value!r}: expected {err.allowed}"
-            ) from err
-
-    def enum(self, data: dict, key: str, where: str, kind: type[Enum], default: Enum | None = None):
-        if key not in data and default is not None:
-            return default
-        text = self.string(data, key, where)
-        try:
-            return kind(text)
-        except ValueError:
-            allowed = ", ".join(repr(k.value) for k in kind)
-            raise self.fail(where + key, f"{text!r} is not one of {allowed}") from None
-
-
-def _wrap(reader: _Reader, where: str, build):
-    """Call ``build()``, turning a dataclass ConfigError into a ScenarioError naming the key."""
-    try:
-        return build()
-    except ConfigError as err:
-        key = err.field if err.field.startswith("robot.") or not where else f"{where}{err.field}"
-        raise reader.fail(key, f"{err.value!r} is not allowed: expected {err.allowed}") from err
 
 
 def scenario_from_dict(data: dict[str, Any], path: Path | None = None) -> Scenario:
@@ -333,14 +323,22 @@ def scenario_from_dict(data: dict[str, Any], path: Path | None = None) -> Scenar
     Raises:
         ScenarioError: naming the file and the key of the first problem.
     """
-    r = _Reader(path)
+    r = TableReader(path)
     data = r.table(data, "", _TOP_KEYS)
     version = data.get("schema_version")
-    if version != SCHEMA_VERSION:
+    if isinstance(version, bool) or version not in SCHEMA_VERSIONS:
         raise r.fail(
             "schema_version",
-            f"found {version!r}; this gaitlib reads scenario schema_version = {SCHEMA_VERSION}",
+            f"found {version!r}; this gaitlib reads scenario schema_version = "
+            + " or ".join(f"{v:g}" for v in SCHEMA_VERSIONS),
         )
+    if version < 1.1:
+        for where, keys in _KEYS_SINCE_1_1.items():
+            table = data.get(where, {}) if where else data
+            used = sorted(set(table) & keys) if isinstance(table, dict) else []
+            if used:
+                key = f"{where}.{used[0]}" if where else used[0]
+                raise r.fail(key, "needs schema_version = 1.1 (this file says 1)")
     surfaces = []
     raw_surfaces = data.get("surfaces")
     if not isinstance(raw_surfaces, list) or not raw_surfaces:
@@ -350,7 +348,7 @@ def scenario_from_dict(data: dict[str, Any], path: Path | None = None) -> Scenar
         s = r.table(raw, f"surfaces[{i}]", _SURFACE_KEYS)
         kind = r.enum(s, "kind", w, SurfaceKind)
         surfaces.append(
-            _wrap(
+            wrap_config_error(
                 r,
                 w,
                 lambda s=s, w=w, kind=kind: Surface(
@@ -369,14 +367,36 @@ def scenario_from_dict(data: dict[str, Any], path: Path | None = None) -> Scenar
             )
         )
     robot_raw = r.table(data.get("robot", {}), "robot", _ROBOT_KEYS)
-    robot = _wrap(
+    robot = wrap_config_error(
         r,
         "robot.",
         lambda: RobotSetup(
             start_x_m=r.number(robot_raw, "start_x_m", "robot.", 0.0),
             speed_profile_mps=r.profile(robot_raw, "speed_profile", "robot."),
+            start_y_m=r.number(robot_raw, "start_y_m", "robot.", 0.0),
+            start_heading_deg=r.number(robot_raw, "start_heading_deg", "robot.", 0.0),
+            sole_friction=(
+                r.number(robot_raw, "sole_friction", "robot.")
+                if "sole_friction" in robot_raw
+                else None
+            ),
         ),
     )
+    gantry = None
+    if "gantry" in data:
+        g = r.table(data["gantry"], "gantry", _GANTRY_KEYS)
+        gantry = wrap_config_error(
+            r,
+            "gantry.",
+            lambda: Gantry(
+                free_until_x_m=r.number(g, "free_until_x_m", "gantry."),
+                full_at_x_m=r.number(g, "full_at_x_m", "gantry."),
+                max_force_N=r.number(g, "max_force_N", "gantry."),
+            ),
+        )
+    course = data.get("course", [])
+    if not isinstance(course, list) or not all(isinstance(n, str) for n in course):
+        raise r.fail("course", f"must be a list of surface names, found {course!r}")
     pushes = []
     raw_pushes = data.get("pushes", [])
     if not isinstance(raw_pushes, list):
@@ -391,18 +411,18 @@ def scenario_from_dict(data: dict[str, Any], path: Path | None = None) -> Scenar
                 f"pushes[{i}]", f"must be [t, duration_s, fx, fy, fz] numbers, found {row!r}"
             )
         pushes.append(
-            _wrap(
+            wrap_config_error(
                 r,
                 f"pushes[{i}].",
                 lambda row=row: Push(float(row[0]), float(row[1]), tuple(map(float, row[2:]))),
             )
         )
     noise_raw = r.table(data.get("noise", {}), "noise", _NOISE_KEYS)
-    noise = _wrap(
+    noise = wrap_config_error(
         r, "noise.", lambda: SensorNoise(**{k: r.number(noise_raw, k, "noise.") for k in noise_raw})
     )
     model_raw = r.table(data.get("model", {}), "model", _MODEL_KEYS)
-    model = _wrap(
+    model = wrap_config_error(
         r,
         "model.",
         lambda: ModelScaling(**{k: r.number(model_raw, k, "model.") for k in model_raw}),
@@ -410,7 +430,7 @@ def scenario_from_dict(data: dict[str, Any], path: Path | None = None) -> Scenar
     seed = data.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int):
         raise r.fail("seed", f"must be an integer, found {seed!r}")
-    return _wrap(
+    return wrap_config_error(
         r,
         "",
         lambda: Scenario(
@@ -424,6 +444,8 @@ def scenario_from_dict(data: dict[str, Any], path: Path | None = None) -> Scenar
             noise=noise,
             model=model,
             path=path,
+            course=tuple(course),
+            gantry=gantry,
         ),
     )
 

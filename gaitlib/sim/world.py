@@ -29,6 +29,7 @@ import numpy as np
 from gaitlib.sim.errors import SimulationError
 from gaitlib.sim.model import MujocoCassie
 from gaitlib.sim.names import (
+    FOOT_BODIES,
     GEOM_GROUP_GROUND,
     PELVIS_BODY,
     SPRING_JOINTS,
@@ -72,6 +73,7 @@ class World:
         for key in list(spec.keys):  # keyframes no longer fit once the world adds joints
             spec.delete(key)
         scale_robot(spec, scenario.model)  # the spec holds the robot alone here
+        set_sole_friction(spec, scenario.robot.sole_friction)
         spec.worldbody.add_light(pos=[0, -2, 4], dir=[0, 0.45, -0.9], diffuse=[0.8] * 3)
         ground = [self._add_surface(spec, surface) for surface in scenario.surfaces]
         lowest = min(s.height_at(x, 0.0) for s in scenario.surfaces for x in s.extent_x(0.0))
@@ -192,6 +194,7 @@ class World:
         self.drive(0.0)
         x = self.scenario.robot.start_x_m
         d.qpos[0] = x
+        turn_robot(d.qpos, self.scenario.robot.start_y_m, self.scenario.robot.start_heading_deg)
         mujoco.mj_kinematics(m, d)
         surface = self.scenario.surface_at(x, 0.0)
         assert surface is not None  # checked by Scenario
@@ -237,6 +240,35 @@ def scale_robot(spec: mujoco.MjSpec, scaling: ModelScaling) -> None:
             if joint is None:
                 raise SimulationError(f"the robot has no spring joint {name!r} to scale")
             joint.stiffness = joint.stiffness * scaling.spring_stiffness_scale
+
+
+def set_sole_friction(spec: mujoco.MjSpec, friction: float | None) -> None:
+    """Give the colliding geoms of both foot bodies the sliding friction ``friction`` [-]
+    (``None``: leave the model's own). Torsional and rolling coefficients are kept.
+
+    Raises:
+        SimulationError: a foot body is missing or has no colliding geom.
+    """
+    if friction is None:
+        return
+    for name in FOOT_BODIES:
+        body = spec.body(name)
+        soles = [g for g in body.geoms if g.contype or g.conaffinity] if body else []
+        if not soles:
+            raise SimulationError(f"the robot has no colliding geom on {name!r} to give friction")
+        for geom in soles:
+            geom.friction = [friction, geom.friction[1], geom.friction[2]]
+
+
+def turn_robot(qpos: np.ndarray, y_m: float, heading_deg: float) -> None:
+    """Move the free joint's pelvis to ``y_m`` and turn it by ``heading_deg`` about the world
+    vertical (positive towards +y); the joints, and so the pose, are unchanged."""
+    qpos[1] = y_m
+    if heading_deg:
+        half = 0.5 * math.radians(heading_deg)
+        turned = np.zeros(4)
+        mujoco.mju_mulQuat(turned, np.array([math.cos(half), 0.0, 0.0, math.sin(half)]), qpos[3:7])
+        qpos[3:7] = turned
 
 
 def _lowest_foot_point(model: mujoco.MjModel, data: mujoco.MjData) -> float:
