@@ -1,16 +1,18 @@
-"""The experiments table: one row per scenario, pass/fail by the paper's criteria, and the push
-sweep's table."""
+"""The experiments table: one row per experiment, pass/fail by the measured criteria with the
+reasons of a failure, the paper's protocols beside ours, and the push sweep's table."""
 
 from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import mujoco
 
 from gaitlib.cli import build_parser
 from gaitlib.sim import experiments
 from gaitlib.sim.experiments import (
+    CONTROLLER_OPTIONS,
     PAPER_EXPERIMENTS,
     PUSH_SCENARIO,
     default_scenario_dir,
@@ -35,20 +37,60 @@ def test_experiments_write_a_summary_row_per_scenario_with_its_verdict(tmp_path)
     assert [r.scenario for r in rows] == ["walkway_0.5mps"]
     assert rows[0].passed and not rows[0].fell
     summary = (tmp_path / "results" / "summary.md").read_text()
-    assert "| 5 moving walkway | walkway_0.5mps | paper bands | pass |" in summary
+    assert "| ours 5 moving walkway | walkway_0.5mps | paper bands | pass | — |" in summary
     assert f"MuJoCo {mujoco.__version__}" in summary  # results depend on the release
     data = json.loads((tmp_path / "results" / "summary.json").read_text())
     assert data[0]["scenario"] == "walkway_0.5mps"
     assert (tmp_path / "results" / "walkway_0.5mps" / "metrics.json").is_file()
 
 
-def test_every_experiment_has_a_shipped_scenario_and_robustness_is_group_6():
+def test_a_row_whose_robot_leaves_the_belt_fails_with_the_reason_in_md_and_json(tmp_path):
+    """The standing robot carried off the back of a belt onto a surface moving with it (it
+    never falls): the row fails with left_surface, in summary.md and summary.json."""
+    scenarios = tmp_path / "scenarios"
+    scenarios.mkdir()
+    shutil.copy(
+        Path(__file__).parent / "data" / "carried_off.toml", scenarios / "walkway_0.8mps.toml"
+    )
+    (row,) = run_experiments(
+        tmp_path / "results",
+        None,
+        names=("walkway_0.8mps",),
+        scenario_dir=scenarios,
+        controller="standing",
+        log=lambda _: None,
+    )
+    assert not row.passed and not row.fell and row.reasons == ["left_surface"]
+    assert row.criteria["on_surface"] == "FAIL" and row.criteria["no_fall"] == "pass"
+    assert row.criteria["ankle_torque"] == "pass (not measured)"
+    summary = (tmp_path / "results" / "summary.md").read_text()
+    assert "| walkway_0.8mps | paper bands | FAIL | left_surface |" in summary
+    assert "0 of 1 experiments pass." in summary
+    stored = json.loads((tmp_path / "results" / "summary.json").read_text())
+    assert stored[0]["reasons"] == ["left_surface"]
+
+
+def test_the_paper_rows_run_the_paper_files_at_both_frictions_beside_ours():
+    """Paper rows: flat 2.2 m/s, four ground-to-treadmill, the continuous incline on the three
+    0.5 m/s gaits and beside it on the speed ladder, three walkways; at μ 1.0 and 0.6. Every
+    row's controller setting is a key of the one options table."""
+    paper = [e for e in PAPER_EXPERIMENTS if e.group.startswith("paper")]
+    assert len(paper) == 20 and all(e.scenario.startswith("paper/") for e in paper)
+    assert len({e.name for e in PAPER_EXPERIMENTS}) == len(PAPER_EXPERIMENTS)
+    assert all(e.controller in CONTROLLER_OPTIONS for e in PAPER_EXPERIMENTS)
+    incline = [e for e in paper if "0_20_0" in e.scenario and "mu" not in e.scenario]
+    assert {e.controller for e in incline} == {"paper 0.5 m/s gaits", "paper bands"}
+    assert CONTROLLER_OPTIONS["paper 0.5 m/s gaits"]["select_by_speed"] is False
+    assert sum("_mu0.6" in e.scenario for e in paper) == 10
+
+
+def test_every_experiment_has_a_shipped_scenario_and_robustness_is_ours_group_6():
     """Each row names a file in recipes/scenarios; group 6 holds the five perturbations and the
     push sweep's base scenario is shipped too."""
     folder = default_scenario_dir()
-    for _, name in PAPER_EXPERIMENTS:
-        assert (folder / f"{name}.toml").is_file(), name
-    robust = [n for g, n in PAPER_EXPERIMENTS if g == "6 robustness"]
+    for e in PAPER_EXPERIMENTS:
+        assert (folder / f"{e.scenario}.toml").is_file(), e.name
+    robust = [e.name for e in PAPER_EXPERIMENTS if e.group == "ours 6 robustness"]
     assert sorted(robust) == sorted(
         f"robust_{e}"
         for e in ("mass_plus10", "mass_minus10", "stiffness_plus10", "stiffness_minus10", "noise")
