@@ -55,13 +55,12 @@ FLOOR = "floor"  # the catch floor below the surfaces: never on a course
 
 @dataclass(frozen=True)
 class Thresholds:
-    """What a run must stay within to pass.
+    """What a run must stay within to pass (why these values: docs/decisions/0500-pass-criteria.md).
 
     Attributes:
         min_pelvis_height_m: Pelvis height above the surface under it [m].
-        max_pelvis_tilt_deg: Angle of the pelvis z axis from the world vertical [deg]; the
-            walking gaits lean the pelvis by less than 15° (0–20° inclines), a robot tipping
-            over passes 40° well before its pelvis is low.
+        max_pelvis_tilt_deg: Angle of the pelvis z axis from the world vertical [deg]
+            (walking up to 1.9 m/s on the flat belt tilted it 15.2° at most, measured).
         speed_rms_base_mps: Constant part of the speed-tracking bound [m/s].
         speed_rms_fraction: Part of the bound proportional to the command [-].
         window_settle_s: Time skipped at the start of each steady window [s] (about two steps).

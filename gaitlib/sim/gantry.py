@@ -4,7 +4,8 @@ The paper's walkway experiments ran under a gantry that did not reach the end of
 the robot was tugged back near the end. A :class:`Gantry` models that tug as a horizontal force
 on the pelvis (at its centre of mass) along -x that depends on the pelvis x only: zero up to
 ``free_until_x_m``, rising linearly to ``max_force_N`` at ``full_at_x_m``, held beyond. The
-scenario key is ``[gantry]`` (``docs/scenarios.md``).
+scenario key is ``[gantry]`` (``docs/scenarios.md``); the paper's walkways use 40 N
+(docs/decisions/0501-paper-protocol-sizes.md).
 """
 
 from __future__ import annotations
