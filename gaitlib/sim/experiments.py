@@ -171,13 +171,18 @@ class ExperimentRow:
 
 def _run_one(job) -> dict:
     """One scenario (a process-pool task): the named controller, with settings if any."""
-    path, library, controller, out_dir, seed, options = job
+    path, library, controller, out_dir, seed, options, mjcf = job
     if options and controller == "walking" and library is not None:
         from gaitlib.control import WalkingConfig, WalkingController
+        from gaitlib.sim.model import load_mujoco_model
 
         walking = WalkingController(library, config=WalkingConfig(**options))
-        return run_scenario(load_scenario(path), walking, out_dir, seed, library=library)
-    return simulate(path, library=library, controller=controller, out_dir=out_dir, seed=seed)
+        return run_scenario(
+            load_scenario(path), walking, out_dir, seed, cassie=load_mujoco_model(mjcf)
+        )
+    return simulate(
+        path, library=library, mjcf=mjcf, controller=controller, out_dir=out_dir, seed=seed
+    )
 
 
 def _criteria_cells(metrics: dict) -> tuple[dict[str, str], float | None, str | None]:
@@ -209,6 +214,7 @@ def run_experiments(
     pushes: bool = False,
     push_config: PushSweepConfig | None = None,
     workers: int = 1,
+    mjcf: Path | str | None = None,
     log=print,
 ) -> list[ExperimentRow]:
     """Run the experiments and write ``summary.md`` and ``summary.json`` into ``out_dir``.
@@ -225,6 +231,7 @@ def run_experiments(
         push_config: Settings of the push sweep (default
             :class:`~gaitlib.sim.pushes.PushSweepConfig`).
         workers: Scenarios simulated at once, in separate processes (each uses one core).
+        mjcf: A user's Agility-style MJCF instead of gaitlib's generated Cassie.
         log: Progress printer.
 
     Raises:
@@ -242,6 +249,7 @@ def run_experiments(
             out_dir / e.name,
             seed,
             dict(CONTROLLER_OPTIONS[e.controller]),
+            mjcf,
         )
         for e in chosen
     ]
