@@ -20,12 +20,8 @@ from gaitlib.bezier import fit
 from gaitlib.errors import GaitlibError
 from gaitlib.model.cassie import standing_configuration
 from gaitlib.optimization.hybrid import Side
-from gaitlib.optimization.problem import (
-    GaitProblem,
-    _functions,
-    slope_direction,
-    terrain_normal,
-)
+from gaitlib.optimization.problem import GaitProblem
+from gaitlib.optimization.stance import slope_direction, stance_functions, terrain_normal
 
 NOMINAL_STEP_WIDTH_M = 0.27
 NOMINAL_PELVIS_HEIGHT_M = 0.90
@@ -47,7 +43,7 @@ class DomainGuess:
 
 
 def _ik_function(problem: GaitProblem, stance: Side) -> ca.Function:
-    sym, f = problem.sym, _functions(problem.sym)[stance]
+    sym, f = problem.sym, stance_functions(problem.sym)[stance]
     q = ca.SX.sym("q", sym.n)
     target = ca.SX.sym("target", 12)  # pelvis xyz, stance xyz, swing xyz, n (3)
     normal = target[9:12]
@@ -114,7 +110,7 @@ def kinematic_guess(problem: GaitProblem) -> list[DomainGuess]:
         q = np.array(qs)
         v = np.gradient(q, t, axis=0)
         a = np.gradient(v, t, axis=0)
-        f = _functions(sym)[domain.stance]
+        f = stance_functions(sym)[domain.stance]
         tau, multipliers, internal = [], [], []
         for qk, vk, ak in zip(q, v, a, strict=True):
             J_all = np.array(f.J_phi(qk, normal))  # stance contact (5) then internal (4) rows

@@ -24,12 +24,11 @@ from gaitlib.optimization.problem import (
     ACCELERATION_SCALE,
     TORQUE_SCALE,
     GaitProblem,
-    _functions,
     build_gait_problem,
-    contact_wrench_from_multipliers,
 )
 from gaitlib.optimization.solution import DomainSolution, GaitSolution, SolverStats
 from gaitlib.optimization.spec import GaitSpec, PhaseKind, Transcription
+from gaitlib.optimization.stance import contact_wrench_from_multipliers, stance_functions
 
 SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
 
@@ -213,7 +212,7 @@ def _extract(problem: GaitProblem, value: Callable, stats: SolverStats) -> GaitS
         duration = float(value(dv.duration)) if not isinstance(dv.duration, float) else dv.duration
         t = t_start + problem.phases * duration
         t_start = t[-1]
-        h = _functions(sym)[dv.stance].h
+        h = stance_functions(sym)[dv.stance].h
         outputs = np.array([np.array(h(qk)).ravel() for qk in q])
         dom = DomainSolution(
             stance=dv.stance,
