@@ -41,7 +41,7 @@ speed_mps = [0.2, 0.4]
 
 
 def build_throughput(recipe: Path, workers: int, out_dir: Path) -> dict[str, float]:
-    from gaitlib.library.build import build_library
+    from gaitlib.generation.build import build_library
 
     out = out_dir / f"bench_{workers}w.h5"
     report = build_library(recipe, out, workers=workers, log=None, command="bench_build")
@@ -59,8 +59,8 @@ def build_throughput(recipe: Path, workers: int, out_dir: Path) -> dict[str, flo
 
 def warm_vs_cold(recipe: Path, n_gaits: int) -> dict[str, float]:
     """Cold and warm solves of the first ``n_gaits`` of the build order, set-up excluded."""
-    from gaitlib.library.build import GaitTask, OptimizerBackend, order_points, run_gait
-    from gaitlib.library.recipe import load_recipe
+    from gaitlib.generation import GaitTask, OptimizerBackend, order_points, run_gait
+    from gaitlib.generation.recipe import load_recipe
 
     parsed = load_recipe(recipe)
     order = [parsed.gaits[i] for i in order_points([g.point for g in parsed.gaits])][:n_gaits]
@@ -105,7 +105,7 @@ def main() -> None:
             row = 3
         else:
             recipe, row = FULL_RECIPE, 5
-        from gaitlib.library.recipe import load_recipe
+        from gaitlib.generation.recipe import load_recipe
 
         n_gaits = len(load_recipe(recipe).gaits)
         runs = [build_throughput(recipe, int(w), tmp_dir) for w in args.workers.split(",")]

@@ -102,13 +102,13 @@ def _cmd_generate(args: argparse.Namespace) -> int:
         )
         return EXIT_USAGE
 
-    from gaitlib.library import GaitLibrary, default_gait_id
-    from gaitlib.model.cassie import load_cassie
-    from gaitlib.optimization.export import (
+    from gaitlib.generation.records import (
         UnverifiedGaitError,
         export_gait,
         solution_from_record,
     )
+    from gaitlib.library import GaitLibrary, default_gait_id
+    from gaitlib.model.cassie import load_cassie
     from gaitlib.optimization.solve import optimize_gait
 
     robot = load_cassie()
@@ -175,7 +175,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
-    from gaitlib.library.build import build_library
+    from gaitlib.generation.build import build_library
 
     if args.workers < 1:
         print("gaitlib build: error: --workers must be >= 1", file=sys.stderr)

@@ -223,7 +223,7 @@ def domain_samples(robot, domain, *, recompute: bool = False) -> DomainSamples:
         robot: The design model (:func:`gaitlib.model.cassie.load_cassie`).
         domain: The domain; its ``q``, ``v`` are in the Pinocchio layout.
         recompute: Recompute θ, L, r, ṙ with :func:`reduced_state` even if the domain has the
-            ``alip/*`` extras (gravity −z, heading +x, as :mod:`gaitlib.optimization.export`).
+            ``alip/*`` extras (gravity −z, heading +x, as :mod:`gaitlib.generation.records`).
     """
     model = robot.pinocchio
     data = model.createData()

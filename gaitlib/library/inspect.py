@@ -2,7 +2,7 @@
 
 :func:`inspect_library` lists each gait's operating point, step time, peak stance-ankle torque,
 verification and solver cost. :func:`validate_library` re-runs the independent verifier
-(:func:`gaitlib.library.verify.verify_gait`) on every gait from its stored samples only.
+(:func:`gaitlib.verification.verify_gait`) on every gait from its stored samples only.
 """
 
 from __future__ import annotations
@@ -98,7 +98,7 @@ def validate_library(path: Path | str, robot=None) -> tuple[bool, str]:
     Raises:
         LibraryFileError: The file is missing, corrupt or not a library.
     """
-    from gaitlib.library.verify import verify_gait
+    from gaitlib.verification import verify_gait
 
     library = GaitLibrary.open(path)
     if robot is None:

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from math import comb
-from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
@@ -21,9 +20,7 @@ from gaitlib.model.cassie import CassieModel
 from gaitlib.optimization.hybrid import HybridSystem
 from gaitlib.optimization.spec import GaitSpec, PhaseKind, Transcription
 from gaitlib.optimization.stance import N_CONTACT, StanceFunctions
-
-if TYPE_CHECKING:
-    from gaitlib.optimization.problem import DomainVariables
+from gaitlib.optimization.variables import DomainVariables
 
 IMPULSE_SCALE = 10.0  # [N·s]
 BAUMGARTE_RAD_PER_S = 20.0  # stabilization frequency of the acceleration-level constraints

@@ -36,7 +36,6 @@ import casadi as ca
 import numpy as np
 
 from gaitlib.model.cassie import CassieModel, load_cassie
-from gaitlib.model.outputs import N_OUTPUTS
 from gaitlib.model.symbolic import GRAVITY, SymbolicModel
 from gaitlib.optimization import constraints as c
 from gaitlib.optimization.constraints import ConstraintGroup
@@ -50,24 +49,7 @@ from gaitlib.optimization.stance import (
     stance_functions,
     terrain_normal,
 )
-
-ACCELERATION_SCALE = 10.0  # [rad/s², m/s²] per unit of the scaled acceleration variables
-
-
-@dataclass
-class DomainVariables:
-    """The decision variables of one domain, physical units (scaling applied)."""
-
-    stance: Side
-    q: list  # columns (MX), node 0 shared with the previous domain's last node
-    v: ca.MX
-    a: ca.MX
-    tau: ca.MX
-    multipliers: ca.MX  # stance contact multipliers λ (wrench via contact_wrench_from_multipliers)
-    internal: ca.MX
-    alpha: ca.MX
-    duration: ca.MX | float
-    raw: dict  # the Opti variables themselves, by name
+from gaitlib.optimization.variables import ACCELERATION_SCALE, DomainVariables, domain_variables
 
 
 @dataclass
@@ -120,51 +102,6 @@ class GaitProblem:
         return "\n".join(lines)
 
 
-def _domain_variables(
-    opti: ca.Opti,
-    spec: GaitSpec,
-    stance: Side,
-    n: int,
-    nu: int,
-    n_nodes: int,
-    mg: float,
-    previous: DomainVariables | None,
-    bounds: ConstraintGroup,
-) -> DomainVariables:
-    """The decision variables of one domain (node 0 of ``q`` is the previous domain's last)."""
-    n_new = n_nodes if previous is None else n_nodes - 1
-    Qn = opti.variable(n, n_new)
-    q_cols = [Qn[:, j] for j in range(n_new)]
-    if previous is not None:
-        q_cols = [previous.q[-1], *q_cols]
-    V = opti.variable(n, n_nodes)
-    A_scaled = opti.variable(n, n_nodes)
-    U = opti.variable(nu, n_nodes)
-    W = opti.variable(N_CONTACT, n_nodes)
-    L = opti.variable(4, n_nodes)
-    alpha = opti.variable(N_OUTPUTS, spec.bezier_degree + 1)
-    if spec.free_step_duration:
-        T = opti.variable()
-        bounds.add(T, *spec.step_duration_bounds_s)
-        T_raw = T
-    else:
-        T = float(spec.step_duration_s)
-        T_raw = None
-    raw = {"q": Qn, "v": V, "a": A_scaled, "u": U, "w": W, "l": L, "alpha": alpha, "T": T_raw}
-    return DomainVariables(
-        stance,
-        q_cols,
-        V,
-        ACCELERATION_SCALE * A_scaled,
-        TORQUE_SCALE * U,
-        mg * W,
-        TORQUE_SCALE * L,
-        alpha,
-        T,
-        raw,
-    )
-
-
 def _node_parameters(spec: GaitSpec, mg: float, stance: Side) -> ca.DM:
     """The ``par`` input of the node function: friction, weight, cost weights, side, Baumgarte."""
     return ca.DM(
@@ -212,9 +149,9 @@ def build_gait_problem(
     for domain in system.domains:
         f = fns[domain.stance]
         previous = domains[-1] if domains else None
-        dv = _domain_variables(
-            opti, spec, domain.stance, n, nu, n_nodes, mg, previous, groups["bounds"]
-        )
+        dv = domain_variables(opti, spec, domain.stance, n, nu, n_nodes, mg, previous)
+        if spec.free_step_duration:
+            groups["bounds"].add(dv.duration, *spec.step_duration_bounds_s)
         domains.append(dv)
         h = dv.duration / spec.nodes  # collocation interval
         weights = c.add_collocation(groups["collocation"], dv, spec, h)

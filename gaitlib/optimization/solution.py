@@ -1,7 +1,7 @@
 """A solved gait: samples per domain, solver statistics, and a self-check.
 
 :meth:`GaitSolution.verify` converts the samples to the Pinocchio layout a library file stores
-and runs :func:`gaitlib.library.verify.verify_gait`, which recomputes the physics with Pinocchio
+and runs :func:`gaitlib.verification.verify_gait`, which recomputes the physics with Pinocchio
 from the samples alone (never the NLP's CasADi graph).
 """
 
@@ -12,11 +12,11 @@ from functools import cached_property
 
 import numpy as np
 
-from gaitlib.library.verify import VerificationReport, VerifyTolerances, verify_gait
 from gaitlib.model.cassie import CassieModel
 from gaitlib.model.outputs import OUTPUT_NAMES
 from gaitlib.optimization.hybrid import Side
 from gaitlib.optimization.spec import GaitSpec
+from gaitlib.verification import VerificationReport, VerifyTolerances, verify_gait
 
 
 @dataclass(frozen=True)

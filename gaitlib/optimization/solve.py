@@ -16,43 +16,21 @@ import casadi as ca
 import numpy as np
 
 from gaitlib.bezier import fit
-from gaitlib.errors import GaitlibError
 from gaitlib.model.cassie import CassieModel, load_cassie
 from gaitlib.model.symbolic import GRAVITY
+from gaitlib.optimization.errors import GaitSolveError
 from gaitlib.optimization.initial_guess import DomainGuess, kinematic_guess
-from gaitlib.optimization.problem import (
-    ACCELERATION_SCALE,
-    TORQUE_SCALE,
-    GaitProblem,
-    build_gait_problem,
-)
+from gaitlib.optimization.problem import GaitProblem, build_gait_problem
 from gaitlib.optimization.solution import DomainSolution, GaitSolution, SolverStats
 from gaitlib.optimization.spec import GaitSpec, PhaseKind, Transcription
-from gaitlib.optimization.stance import contact_wrench_from_multipliers, stance_functions
+from gaitlib.optimization.stance import (
+    TORQUE_SCALE,
+    contact_wrench_from_multipliers,
+    stance_functions,
+)
+from gaitlib.optimization.variables import ACCELERATION_SCALE
 
 SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
-
-
-class GaitSolveError(GaitlibError):
-    """IPOPT did not converge.
-
-    Attributes:
-        status: IPOPT's return status.
-        worst_group: Constraint group with the largest violation at the last iterate.
-        worst_violation: That violation.
-        iterations: Iterations done.
-    """
-
-    def __init__(self, status: str, worst_group: str, worst_violation: float, iterations: int):
-        self.status = status
-        self.worst_group = worst_group
-        self.worst_violation = worst_violation
-        self.iterations = iterations
-        super().__init__(
-            f"IPOPT stopped with status {status} after {iterations} iterations; the largest "
-            f"constraint violation is {worst_violation:.2e} in group '{worst_group}'. Try a warm "
-            "start from a nearby gait (--warm-start), more nodes, or looser bounds on that group"
-        )
 
 
 def _guess_from_solution(problem: GaitProblem, solution: GaitSolution) -> list[DomainGuess]:

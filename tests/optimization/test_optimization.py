@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 
 from gaitlib.errors import ConfigError
+from gaitlib.generation.records import UnverifiedGaitError, export_gait, solution_from_record
 from gaitlib.library import GaitLibrary
-from gaitlib.library.verify import verify_gait
 from gaitlib.model.cassie import load_cassie
-from gaitlib.optimization.export import UnverifiedGaitError, export_gait, solution_from_record
 from gaitlib.optimization.hybrid import Domain, HybridSystem, Impact, Side, walking_cycle
 from gaitlib.optimization.problem import build_gait_problem
 from gaitlib.optimization.solve import solve
 from gaitlib.optimization.spec import GaitSpec, SolverOptions
+from gaitlib.verification import verify_gait
 
 COARSE_NODES = 5
 
@@ -159,7 +159,7 @@ def test_exported_gait_reverifies_from_the_file_alone(flat_solution, tmp_path):
 @pytest.mark.slow
 def test_failed_verification_writes_nothing(flat_solution, tmp_path):
     """An unverified gait is refused before any file is created."""
-    from gaitlib.library.verify import VerifyTolerances
+    from gaitlib.verification import VerifyTolerances
 
     strict = VerifyTolerances(dynamics_midpoint_N=1e-9)
     with pytest.raises(UnverifiedGaitError, match="dynamics_midpoint"):

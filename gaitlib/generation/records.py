@@ -1,9 +1,12 @@
-"""Turn a verified :class:`GaitSolution` into library records and write them.
+"""Solution → library record: a verified :class:`GaitSolution` as a record, and back.
+
+The bridge between the optimizer and the file format, so that neither imports the other.
 
 Only verified gaits are exported: :func:`export_gait` refuses a solution whose independent
 verification failed (:class:`UnverifiedGaitError`). Each domain carries, besides the required
 samples, the nominal ALIP quantities the runtime controller and the notebooks use (extras
 ``alip/*``), the internal constraint forces and the outputs ``h(q)``.
+:func:`solution_from_record` turns such a record back into a solution to warm-start from.
 """
 
 from __future__ import annotations
@@ -12,9 +15,11 @@ from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 from gaitlib.alip.reduced_state import reduced_state
 from gaitlib.errors import GaitlibError
+from gaitlib.generation.errors import UnverifiedGaitError
 from gaitlib.library import (
     DomainRecord,
     GaitRecord,
@@ -25,23 +30,13 @@ from gaitlib.library import (
     default_gait_id,
     write_library,
 )
-from gaitlib.library.verify import VerificationReport
 from gaitlib.model.cassie import CassieModel
 from gaitlib.model.outputs import OUTPUT_NAMES
-from gaitlib.optimization.solution import GaitSolution
-
-
-class UnverifiedGaitError(GaitlibError):
-    """A gait failed its independent verification and is not exported.
-
-    Attributes:
-        failures: The failed checks.
-    """
-
-    def __init__(self, report: VerificationReport) -> None:
-        self.failures = report.failures()
-        names = ", ".join(f"{c.name} = {c.value:.3g} (limit {c.limit:.3g})" for c in self.failures)
-        super().__init__(f"the gait failed verification and was not written: {names}")
+from gaitlib.optimization.hybrid import Side
+from gaitlib.optimization.solution import DomainSolution, GaitSolution
+from gaitlib.optimization.solution import SolverStats as OptimizerStats
+from gaitlib.optimization.spec import GaitSpec
+from gaitlib.verification import VerificationReport
 
 
 def model_info(robot: CassieModel) -> ModelInfo:
@@ -61,8 +56,6 @@ def alip_quantities(robot: CassieModel, q: np.ndarray, v: np.ndarray, contact_fr
 
     θ is measured from gravity's direction, so the same definition holds on any incline.
     """
-    import pinocchio as pin
-
     model = robot.pinocchio
     data = model.createData()
     fid = model.getFrameId(contact_frame)
@@ -197,11 +190,6 @@ def solution_from_record(record: GaitRecord, robot: CassieModel) -> GaitSolution
     Used for warm starts; the spec holds the record's settings where they map onto
     :class:`~gaitlib.optimization.spec.GaitSpec` fields.
     """
-    from gaitlib.optimization.hybrid import Side
-    from gaitlib.optimization.solution import DomainSolution
-    from gaitlib.optimization.solution import SolverStats as OptStats
-    from gaitlib.optimization.spec import GaitSpec
-
     needed = ("q_euler", "v_euler", "a_euler", "contact_multipliers", "internal_forces")
     domains = []
     for d in record.domains:
@@ -235,7 +223,7 @@ def solution_from_record(record: GaitRecord, robot: CassieModel) -> GaitSolution
         friction_coefficient=record.friction_coefficient,
     )
     s = record.solver
-    stats = OptStats(
+    stats = OptimizerStats(
         s.status,
         True,
         s.iterations,

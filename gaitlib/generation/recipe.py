@@ -9,9 +9,8 @@ Everything is checked before anything is solved: an unknown key, a value outside
 empty grid or two gaits at one point raise :class:`RecipeError` naming the file, the key and,
 when it can be found in the text, the line.
 
-The optimizer is not imported at module import time (``gaitlib.library`` must stay importable by
-the runtime controller without it); :class:`~gaitlib.optimization.spec.GaitSpec` is imported
-when a recipe is parsed.
+Only :mod:`gaitlib.optimization.spec` (plain dataclasses) is imported: checking a recipe loads
+no solver.
 """
 
 from __future__ import annotations
@@ -23,17 +22,22 @@ import re
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from dataclasses import fields as dataclass_fields
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from gaitlib.errors import ConfigError, GaitlibError
 from gaitlib.library.records import POINT_TOLERANCE
 from gaitlib.library.schema import check_name, default_gait_id
-
-if TYPE_CHECKING:
-    from gaitlib.optimization.spec import GaitSpec
+from gaitlib.optimization.spec import (
+    CostWeights,
+    GaitSpec,
+    PhaseKind,
+    SolverOptions,
+    Transcription,
+)
 
 TOP_LEVEL_KEYS = ("name", "description", "defaults", "gait", "grid")
 GAIT_KEYS = ("id", "incline_deg", "speed_mps", "overrides")
@@ -302,20 +306,12 @@ def _merge(*tables: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _spec_field_names() -> tuple[str, ...]:
-    from dataclasses import fields
-
-    from gaitlib.optimization.spec import GaitSpec
-
-    return tuple(f.name for f in fields(GaitSpec))
+    return tuple(f.name for f in dataclass_fields(GaitSpec))
 
 
 def _nested_field_names(table: str) -> tuple[str, ...]:
-    from dataclasses import fields
-
-    from gaitlib.optimization.spec import CostWeights, SolverOptions
-
     cls = {"weights": CostWeights, "solver": SolverOptions}[table]
-    return tuple(f.name for f in fields(cls))
+    return tuple(f.name for f in dataclass_fields(cls))
 
 
 def _check_spec_keys(table: Mapping[str, Any], where: str, locate: _Locator) -> None:
@@ -333,14 +329,6 @@ def _spec(fields: dict[str, Any], where: str, locate: _Locator, section: str) ->
     ``where`` names the gait in the message, ``section`` (``"gait[2]"``, ``"grid"``) prefixes the
     key.
     """
-    from gaitlib.optimization.spec import (
-        CostWeights,
-        GaitSpec,
-        PhaseKind,
-        SolverOptions,
-        Transcription,
-    )
-
     kwargs = dict(fields)
     try:
         if "weights" in kwargs:

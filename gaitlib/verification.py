@@ -1,6 +1,9 @@
-"""Independent physics check of a stored gait: recomputes everything from the samples.
+"""Independent physics check of a gait: recomputes everything from its samples.
 
-Nothing here uses the optimizer or its CasADi graph. From the samples a library file holds
+Used by both sides of a library file: the optimizer's self-check
+(:meth:`~gaitlib.optimization.solution.GaitSolution.verify`) and the re-verification of a stored
+file (:func:`gaitlib.library.inspect.validate_library`, ``gaitlib validate``). Nothing here uses
+the optimizer, its CasADi graph or the file format. From the samples a library file holds
 (``t, q, v, a, tau, wrench`` per domain, Pinocchio layout) and the gait's settings, Pinocchio
 recomputes:
 
@@ -27,8 +30,7 @@ import numpy as np
 import pinocchio as pin
 
 from gaitlib.model.cassie import CassieModel, internal_constraint_residual
-
-GRAVITY = 9.81
+from gaitlib.units import GRAVITY_MPS2
 
 
 @dataclass(frozen=True)
@@ -165,7 +167,7 @@ def verify_gait(
     beta = math.radians(incline_deg)
     normal = np.array([-math.sin(beta), 0.0, math.cos(beta)])
     slope = np.array([math.cos(beta), 0.0, math.sin(beta)])
-    mg = robot.total_mass * GRAVITY
+    mg = robot.total_mass * GRAVITY_MPS2
     tau_limit = robot.torque_limits()
     lower, upper = model.lowerPositionLimit[7:], model.upperPositionLimit[7:]
     worst: dict[str, tuple[float, str]] = {}

@@ -14,34 +14,27 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitlib.library import GaitLibrary, LibraryFileError, LibraryLockedError
-from gaitlib.library.build import (
+from gaitlib.generation import (
     BuildReport,
-    GaitRecord,
     GaitTask,
     build_library,
     order_points,
     point_distance,
-    record_from_plain,
-    record_to_plain,
     split_chains,
 )
+from gaitlib.generation.tasks import record_from_plain, record_to_plain
+from gaitlib.library import GaitLibrary, GaitRecord, LibraryFileError, LibraryLockedError
 from gaitlib.library.synthetic import synthetic_gait, synthetic_model
+from gaitlib.optimization.errors import GaitSolveError
 
 CALLS: list[tuple[str, str | None]] = []
 """(gait id, warm-start id) of every fake solve, in order."""
 CALLS_LOCK = threading.Lock()
 
 
-class FakeSolveError(Exception):
-    """Looks like GaitSolveError to the build (status, worst group, iterations)."""
-
-    def __init__(self) -> None:
-        self.status = "Infeasible_Problem_Detected"
-        self.worst_group = "contact_wrench"
-        self.worst_violation = 0.3
-        self.iterations = 17
-        super().__init__("infeasible")
+def fake_solve_error() -> GaitSolveError:
+    """What IPOPT raises through the optimizer for an infeasible gait."""
+    return GaitSolveError("Infeasible_Problem_Detected", "contact_wrench", 0.3, 17)
 
 
 @dataclass(frozen=True)
@@ -68,7 +61,7 @@ class _Fake:
         if callable(self.config.on_solve):
             self.config.on_solve()
         if task.gait_id in self.config.fail:
-            raise FakeSolveError()
+            raise fake_solve_error()
         record = synthetic_gait(*task.point, gait_id=task.gait_id)
         return replace(record, settings=task.spec.settings())
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from gaitlib.errors import GaitlibError
-from gaitlib.library.recipe import RecipeError, load_recipe, parse_recipe
+from gaitlib.generation.recipe import RecipeError, load_recipe, parse_recipe
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -92,13 +92,12 @@ def test_a_missing_recipe_file_is_a_recipe_error(tmp_path):
         load_recipe(tmp_path / "nope.toml")
 
 
-def test_library_tools_do_not_import_the_optimizer():
-    """Importing the recipe, build, inspection, plot, export and edit modules loads no optimizer."""
+def test_checking_a_recipe_and_planning_a_build_load_no_solver():
+    """Importing the recipe and build modules loads neither CasADi, Pinocchio nor Dask."""
     code = (
         "import sys\n"
-        "import gaitlib.library.recipe, gaitlib.library.build, gaitlib.library.inspect\n"
-        "import gaitlib.library.plots, gaitlib.library.exports, gaitlib.library.manipulate\n"
-        "assert 'gaitlib.optimization' not in sys.modules, 'optimizer imported'\n"
-        "assert 'distributed' not in sys.modules, 'dask imported'\n"
+        "import gaitlib.generation, gaitlib.generation.recipe, gaitlib.generation.build\n"
+        "heavy = {'casadi', 'pinocchio', 'distributed', 'gaitlib.optimization.solve'}\n"
+        "assert not heavy & set(sys.modules), sorted(heavy & set(sys.modules))\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)

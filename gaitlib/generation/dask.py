@@ -5,7 +5,7 @@ outcome so that it starts from the nearest solved neighbour; a chain is pinned t
 that the worker's cached problem (one set-up per worker) serves the whole chain. The client
 receives outcomes as they complete and hands them to a callback, which writes the file: workers
 never write. Dask is imported only here, and only when a build asks for more than one worker or a
-scheduler.
+scheduler (``--scheduler ADDR``: a running cluster, the same path as a local one).
 """
 
 from __future__ import annotations
@@ -15,10 +15,12 @@ import logging
 import secrets
 from collections.abc import Callable, Sequence
 
-from gaitlib.library.build import BackendFactory, GaitOutcome, GaitTask, run_gait
+from gaitlib.generation.backend import BackendFactory
+from gaitlib.generation.runner import run_gait
+from gaitlib.generation.tasks import GaitOutcome, GaitTask
 
 
-def run_chains(
+def run_on_dask(
     chains: Sequence[Sequence[GaitTask]],
     factory: BackendFactory,
     on_outcome: Callable[[GaitOutcome], None],
@@ -29,7 +31,7 @@ def run_chains(
     """Solves the chains in parallel and calls ``on_outcome`` (in this process) for each gait.
 
     Args:
-        chains: Ordered warm-start chains, e.g. from :func:`~gaitlib.library.build.split_chains`.
+        chains: Ordered warm-start chains (:func:`~gaitlib.generation.chains.split_chains`).
         factory: Picklable factory of the back end each worker keeps.
         on_outcome: Called with each outcome as it arrives, in completion order.
         workers: Worker processes of the local cluster (when ``scheduler`` is ``None``).
