@@ -5,7 +5,7 @@ Usage (from the repository root)::
     PYTHONPATH=. python scripts/make_figures.py [--library library/paper.h5] [--out docs/figures]
 
 The library defaults to the shipped ``library/paper.h5``
-(:func:`gaitlib.alip.compare.find_library`). The figures are those of
+(:func:`gaitlib.alip.library_path.find_library`). The figures are those of
 ``notebooks/01_frost_vs_alip.ipynb``, ``02_bezier_curves.ipynb`` and
 ``03_foot_placement_and_mpc.ipynb``.
 """
@@ -24,14 +24,7 @@ from gaitlib.alip import (
     MPCConfig,
     build_placement_table,
 )
-from gaitlib.alip.compare import (
-    compare_gait,
-    find_library,
-    format_impact_table,
-    format_rms_table,
-    impact_checks,
-    nominal_steps,
-)
+from gaitlib.alip.compare import compare_gait, format_rms_table
 from gaitlib.alip.figures import (
     bezier_order5_figure,
     foot_placement_figure,
@@ -41,6 +34,9 @@ from gaitlib.alip.figures import (
     mpc_responses_figure,
     save_figure,
 )
+from gaitlib.alip.gait_samples import nominal_steps
+from gaitlib.alip.impact_check import format_impact_table, impact_checks
+from gaitlib.alip.library_path import find_library
 from gaitlib.alip.responses import alip_consistent, mpc_response, placement_sweep
 from gaitlib.bezier import hold_start
 from gaitlib.library import GaitLibrary, default_gait_id

@@ -15,7 +15,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
-from gaitlib.alip.compare import GaitComparison, ImpactCheck
+from gaitlib.alip.compare import GaitComparison
+from gaitlib.alip.impact_check import ImpactCheck
 from gaitlib.alip.nominal import Plane
 from gaitlib.alip.responses import ClosedLoopResponse, PlacementSweep
 from gaitlib.bezier import evaluate

@@ -14,15 +14,10 @@ import numpy as np
 import pytest
 
 from gaitlib.alip import AnkleTorqueMPC, LateralFootPlacement, MPCConfig, Plane
-from gaitlib.alip.compare import (
-    LibraryNotFoundError,
-    TorqueSource,
-    compare_gait,
-    domain_samples,
-    find_library,
-    impact_checks,
-    nominal_steps,
-)
+from gaitlib.alip.compare import compare_gait
+from gaitlib.alip.gait_samples import TorqueSource, domain_samples, nominal_steps
+from gaitlib.alip.impact_check import impact_checks
+from gaitlib.alip.library_path import LibraryNotFoundError, find_library
 from gaitlib.alip.placement_table import TABLE_ACCURACY_M, build_placement_table
 from gaitlib.alip.responses import alip_consistent, mpc_response
 from gaitlib.library import GaitLibrary
@@ -148,7 +143,7 @@ def test_nominal_steps_of_a_real_gait_drive_the_controllers(library, robot):
 
 def test_sampled_height_reproduces_a_cubic_and_its_rate():
     """Cubic Hermite through r and ṙ samples is exact for a cubic r(s) (no library needed)."""
-    from gaitlib.alip.compare import SampledHeight
+    from gaitlib.alip.gait_samples import SampledHeight
 
     T = 0.4
     s = np.linspace(0.0, 1.0, 7)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from gaitlib.alip.compare import LibraryNotFoundError, find_library
+from gaitlib.alip.library_path import LibraryNotFoundError, find_library
 
 nbformat = pytest.importorskip("nbformat")
 nbclient = pytest.importorskip("nbclient")
