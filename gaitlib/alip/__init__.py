@@ -20,6 +20,11 @@ Modules, in the order data flows through them:
 * :mod:`~gaitlib.alip.linearization`, :mod:`~gaitlib.alip.box_qp`, :mod:`~gaitlib.alip.mpc`:
   the sagittal ankle-torque MPC (linear model, QP solver, controller).
 
+Against real gaits (notebook 01, ``scripts/make_figures.py``; not imported here):
+:mod:`~gaitlib.alip.gait_samples` (a stored domain in ALIP coordinates),
+:mod:`~gaitlib.alip.compare` (the ALIP integrated along it), :mod:`~gaitlib.alip.impact_check`
+(the impact map against its impacts) and :mod:`~gaitlib.alip.library_path` (the shipped file).
+
 NumPy only: no optimization or integration library is imported by this package.
 """
 

@@ -66,7 +66,7 @@ def default_output(recipe: Recipe) -> Path:
 def kept_from_file(gait: RecipeGait, stored: GaitRecord | None) -> bool:
     """Whether ``stored`` is a verified gait with exactly the settings ``gait`` asks for.
 
-    The settings are compared through :func:`~gaitlib.library.recipe.settings_sha256` of the
+    The settings are compared through :func:`~gaitlib.generation.recipe.settings_sha256` of the
     stored :meth:`GaitSpec.settings` keys, so gaits written by ``gaitlib generate`` count too.
     """
     if stored is None or not stored.verified:

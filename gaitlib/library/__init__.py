@@ -8,6 +8,12 @@ points; ``docs/library-format.md`` specifies the layout. Typical use::
     write_library("cassie.h5", model_info, gaits)           # atomic, locked
     library = GaitLibrary.open("cassie.h5")                 # read-only, fully in memory
     gait = library.gait_at(incline_deg=3.0, speed_mps=0.6)  # stored or interpolated
+
+Besides the format core (schema, records, parser, reader, writer, lock, interpolation), the
+package holds what works on a file alone: :mod:`.inspect` (summary, re-verification through
+:mod:`gaitlib.verification`), :mod:`.plots`, :mod:`.exports` and :mod:`.manipulate`. Filling a
+file with optimized gaits is :mod:`gaitlib.generation`; this package imports neither it nor
+:mod:`gaitlib.optimization` (``tests/test_import_layers.py``).
 """
 
 from gaitlib.library.domain import DomainRecord, Stance
