@@ -74,7 +74,7 @@ class LibraryRefusedError(GaitlibError):
             where += f" [gait {gait_id}]"
         super().__init__(
             f"{where}: the walking controller cannot use it: {'; '.join(problems)}. Export the "
-            "gait with gaitlib.optimization.export (it writes the nominal ALIP extras and the "
+            "gait with gaitlib.generation.records (it writes the nominal ALIP extras and the "
             "outputs) or pick another library"
         )
 
