@@ -67,8 +67,10 @@ CONTROLLER_OPTIONS: dict[str, dict[str, object]] = {
 
 
 def default_scenario_dir() -> Path:
-    """``recipes/scenarios`` of the source checkout."""
-    return Path(__file__).resolve().parents[2] / "recipes" / "scenarios"
+    """The shipped scenarios (:mod:`gaitlib.resources`: in the package, else the checkout's)."""
+    from gaitlib.resources import Kind, data_dir
+
+    return data_dir(Kind.SCENARIOS)
 
 
 @dataclass(frozen=True)

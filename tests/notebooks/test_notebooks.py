@@ -1,4 +1,10 @@
-"""The notebooks run from a clean kernel and are stored without outputs (STYLE habit 11)."""
+"""The notebooks run from a clean kernel and are stored without outputs (STYLE habit 11).
+
+They are executed as a user of the installed package runs them: the kernel starts in an empty
+folder outside the checkout, so a notebook that finds its data by the checkout's layout (a
+relative ``library/…`` path, ``parents[2]``) fails here; the shipped libraries come through
+:mod:`gaitlib.resources`.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +13,9 @@ from pathlib import Path
 
 import pytest
 
-from gaitlib.alip.compare import LibraryNotFoundError, find_library
+import gaitlib
+
+from gaitlib.resources import ResourceNotFoundError, resolve
 
 nbformat = pytest.importorskip("nbformat")
 nbclient = pytest.importorskip("nbclient")
@@ -17,16 +25,21 @@ NOTEBOOKS = sorted((REPO / "notebooks").glob("*.ipynb"))
 CELL_TIMEOUT_S = 300
 
 
-def execute(notebook, monkeypatch) -> None:
-    """Run every cell in a fresh python3 kernel started at the repository root, Agg backend."""
+def execute(notebook, monkeypatch, cwd: Path) -> None:
+    """Run every cell in a fresh python3 kernel started in ``cwd``, Agg backend.
+
+    The kernel imports the same ``gaitlib`` as this test process (the installed package, or the
+    worktree on ``PYTHONPATH`` during development), never by the kernel's working directory.
+    """
     monkeypatch.setenv("MPLBACKEND", "Agg")
-    path = os.pathsep.join(p for p in (str(REPO), os.environ.get("PYTHONPATH", "")) if p)
+    package_root = str(Path(gaitlib.__file__).resolve().parents[1])
+    path = os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH", "")) if p)
     monkeypatch.setenv("PYTHONPATH", path)
     client = nbclient.NotebookClient(
         notebook,
         timeout=CELL_TIMEOUT_S,
         kernel_name="python3",
-        resources={"metadata": {"path": str(REPO)}},
+        resources={"metadata": {"path": str(cwd)}},
     )
     client.execute()
 
@@ -50,24 +63,39 @@ def test_notebook_is_stored_without_outputs(path):
     assert not dirty, f"{path.name}: cells {dirty} have outputs; clear them before committing"
 
 
-def test_a_failing_cell_fails_the_run(monkeypatch):
+def test_a_failing_cell_fails_the_run(monkeypatch, tmp_path):
     """The runner used below reports an exception in any cell as an error (no silent pass)."""
     notebook = nbformat.v4.new_notebook(
         cells=[nbformat.v4.new_code_cell("x = 1"), nbformat.v4.new_code_cell("1 / 0")]
     )
     with pytest.raises(nbclient.exceptions.CellExecutionError, match="ZeroDivisionError"):
-        execute(notebook, monkeypatch)
+        execute(notebook, monkeypatch, tmp_path)
+
+
+def test_the_kernel_starts_outside_the_checkout(monkeypatch, tmp_path):
+    """The notebooks' working directory holds no checkout folders to lean on."""
+    notebook = nbformat.v4.new_notebook(
+        cells=[
+            nbformat.v4.new_code_cell(
+                "from pathlib import Path\n"
+                "assert not Path('library').exists() and not Path('recipes').exists()\n"
+                f"assert Path.cwd().resolve() == Path({str(tmp_path.resolve())!r})"
+            )
+        ]
+    )
+    execute(notebook, monkeypatch, tmp_path)
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
-def test_notebook_executes_without_errors(path, monkeypatch):
-    """Every cell of the notebook runs without raising, on the repository's gait library."""
+def test_notebook_executes_without_errors_from_an_empty_folder(path, monkeypatch, tmp_path):
+    """Every cell runs without raising in a kernel started in an empty folder, on the shipped
+    gait library found through the package."""
     try:
-        find_library(root=REPO)
-    except LibraryNotFoundError as err:
-        pytest.skip(f"the notebooks read a gait library: {err}")
+        resolve("libraries", "paper")
+    except ResourceNotFoundError as err:
+        pytest.skip(f"the notebooks read the shipped library: {err}")
     notebook = nbformat.read(path, as_version=4)
     try:
-        execute(notebook, monkeypatch)
+        execute(notebook, monkeypatch, tmp_path)
     except nbclient.exceptions.CellExecutionError as err:
         pytest.fail(f"{path.name} failed:\n{err}")
