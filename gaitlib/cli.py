@@ -92,7 +92,7 @@ def _cmd_model_info(args: argparse.Namespace) -> int:
 
 
 def _cmd_model_convert(args: argparse.Namespace) -> int:
-    from gaitlib.model.convert import write_model_folder
+    from gaitlib.model.folder import write_model_folder
 
     out = checks.output_dir(args.out_dir, "--out-dir")
     for path in write_model_folder(out):

@@ -168,8 +168,9 @@ def _check_names(model: mujoco.MjModel, path: Path) -> None:
 def load_mujoco_model(mjcf: Path | str | None = None) -> MujocoCassie:
     """The generated Cassie (``mjcf=None``) or a user's Agility-style MJCF file.
 
-    The generated model's meshes are taken from the installed ``example-robot-data``; a user's
-    MJCF resolves its own mesh paths (relative to its file, as MuJoCo does).
+    Both resolve their mesh paths as MuJoCo does, relative to the file: the generated model's
+    ``meshdir`` is its folder's ``assets/`` (``gaitlib model convert``; a folder without it falls
+    back to the installed ``example-robot-data`` meshes).
 
     Raises:
         ModelError: the file is missing or not valid MJCF, or it lacks a required joint,
@@ -179,11 +180,14 @@ def load_mujoco_model(mjcf: Path | str | None = None) -> MujocoCassie:
         path = generated_model_dir() / GENERATED_MJCF
         if not path.is_file():
             raise ModelError(
-                "the generated MuJoCo model is missing; regenerate it with "
-                "gaitlib.sim.mjcf.write_cassie_mjcf('models/cassie')",
+                "the generated MuJoCo model is missing; regenerate the model folder with "
+                "`gaitlib model convert --out-dir models/cassie`",
                 path,
             )
-        meshdir: Path | None = cassie_description_dir() / "meshes"
+        # The folder's own assets/ (its compiler meshdir) when present, else a folder written
+        # before the meshes were copied: the installed package's.
+        has_assets = (path.parent / "assets").is_dir()
+        meshdir: Path | None = None if has_assets else cassie_description_dir() / "meshes"
     else:
         path = Path(mjcf)
         if not path.is_file():

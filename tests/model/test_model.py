@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import re
 import shutil
 from pathlib import Path
 
@@ -17,8 +18,9 @@ from gaitlib.model.cassie import (
     internal_constraint_residual,
     standing_configuration,
 )
-from gaitlib.model.convert import write_design_model
 from gaitlib.model.description import load_description
+from gaitlib.model.design_files import write_design_model
+from gaitlib.model.folder import ASSETS_DIR, MJCF_FILE, mesh_files, mujoco_model_text
 from gaitlib.model.sdf import read_sdf
 from gaitlib.model.source import cassie_description_dir, generated_model_dir
 
@@ -44,6 +46,37 @@ def test_regenerating_from_the_installed_package_reproduces_the_shipped_files(tm
         )
     digest = hashlib.sha256((shipped / "cassie.urdf").read_bytes()).hexdigest()
     assert f'urdf_sha256 = "{digest}"' in (shipped / "cassie.toml").read_text(encoding="utf-8")
+
+
+def test_regenerating_reproduces_the_mujoco_model_and_its_assets():
+    """The shipped cassie_mujoco.xml is what `gaitlib model convert` writes today (up to the last
+    digits of its numbers), and assets/ holds exactly the meshes it names, byte for byte."""
+    shipped = generated_model_dir()
+    text = (shipped / MJCF_FILE).read_text(encoding="utf-8")
+    assert_same_up_to_rounding(mujoco_model_text(), text, name=MJCF_FILE)
+    names = mesh_files(text)
+    assert sorted(p.name for p in (shipped / ASSETS_DIR).iterdir()) == names
+    source = cassie_description_dir() / "meshes"
+    for name in names:
+        assert (shipped / ASSETS_DIR / name).read_bytes() == (source / name).read_bytes(), name
+
+
+def test_model_folder_opens_in_plain_mujoco_from_any_working_directory(tmp_path, monkeypatch):
+    """mujoco.MjModel.from_xml_path finds the meshes relative to the file (meshdir="assets"),
+    with the working directory elsewhere: the folder needs no gaitlib loader."""
+    import mujoco
+
+    monkeypatch.chdir(tmp_path)
+    model = mujoco.MjModel.from_xml_path(str(generated_model_dir() / MJCF_FILE))
+    assert model.nmesh == 23 and model.nu == 10
+
+
+def test_model_folder_holds_no_machine_specific_path():
+    """Mesh files are bare names under the relative meshdir; no attribute is an absolute path."""
+    text = (generated_model_dir() / MJCF_FILE).read_text(encoding="utf-8")
+    assert f'meshdir="{ASSETS_DIR}"' in text
+    assert not re.search(r'file="[^"]*[/\\]', text)
+    assert not re.search(r'="(/|[A-Za-z]:\\)', text)
 
 
 def test_design_model_has_twenty_dof_and_agility_joint_names(robot):
