@@ -69,7 +69,7 @@ BAD_INPUTS = [
     (
         "simulate-standing-library",
         ["simulate", "standing_flat", "--controller", "standing", "--library", "walking"],
-    ),  # fmt: skip
+    ),
     ("simulate-mjcf", ["simulate", "standing_flat", "--mjcf", "no_such.xml"]),
     ("experiments-only", ["experiments", "--only", "bogus"]),
     ("experiments-library", ["experiments", "--library", "no_such_library"]),
