@@ -189,9 +189,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     mjcf = checks.input_file(args.mjcf, "--mjcf") if args.mjcf else None
     out_dir = checks.output_dir(args.out_dir, "--out-dir")
 
-    from gaitlib.progress import SimulationProgress, progress_enabled
+    from gaitlib.progress import progress_enabled, simulation_bar, with_progress
     from gaitlib.sim.model import load_mujoco_model
-    from gaitlib.sim.runner import run_scenario
+    from gaitlib.sim.runner import make_controller, run_scenario
 
     try:
         cassie = load_mujoco_model(mjcf)
@@ -200,10 +200,13 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(f"{scenario.name}: {scenario.duration_s:g} s with the {controller} controller")
     enabled = progress_enabled(args.quiet)
-    with SimulationProgress(scenario.duration_s, scenario.name, enabled=enabled):
+    with simulation_bar(scenario.duration_s, scenario.name, enabled=enabled) as bar:
+        running = make_controller(controller, cassie, library)
+        if enabled:
+            running = with_progress(running, controller, bar)
         metrics = run_scenario(
             scenario,
-            controller,
+            running,
             out_dir,
             args.seed,
             cassie=cassie,
@@ -332,16 +335,17 @@ def _cmd_experiments(args: argparse.Namespace) -> int:
     library, _ = _library(args.library)
     out_dir = checks.output_dir(args.out_dir, "--out-dir")
 
-    from gaitlib.progress import SimulationProgress, progress_enabled
+    from gaitlib.progress import ScenarioProgress, progress_enabled
     from gaitlib.sim.experiments import run_experiments
 
-    enabled = progress_enabled(args.quiet) and args.workers == 1
-    with SimulationProgress(None, "experiments", enabled=enabled) as bar:
+    total = len(set(args.only)) if args.only else len(known)
+    with ScenarioProgress(total, enabled=progress_enabled(args.quiet)) as bar:
 
         def log(line: str) -> None:
             if not args.quiet:
-                print(line, flush=True)
-            bar.set_label(line.split(":")[0])
+                bar.write(line)
+            if line.endswith((": pass", ": FAIL")):
+                bar.done(line.split("] ")[-1])
 
         rows = run_experiments(
             out_dir,

@@ -1,11 +1,11 @@
-"""Progress bars for the long commands: simulated time, control steps and real-time factor.
+"""Progress bars for the long commands (:mod:`tqdm` on stderr, only on a terminal).
 
-:class:`SimulationProgress` shows how far a MuJoCo run is without the runner knowing: it listens
-on MuJoCo's control callback (``mujoco.set_mjcb_control``, called once per ``mj_step``), reads
-``d.time`` and draws a :mod:`tqdm` bar on stderr whose unit is the simulated second, so its rate
-*is* the real-time factor. It is drawn only on a terminal: in a pipe, under CI or with
-``--quiet`` it is silent. A run starting over at ``t = 0`` (the next scenario of a sweep) starts
-the bar over.
+* :func:`with_progress` wraps a controller so that each control step moves a bar of simulated
+  time, with the control steps done and the real-time factor (simulated / wall time). The
+  runner sees the same controller, under the same name.
+* :class:`ScenarioProgress` counts a sweep's scenarios and shows the last one's result.
+
+Nothing is drawn in a pipe, under CI or with ``--quiet`` (:func:`progress_enabled`).
 """
 
 from __future__ import annotations
@@ -14,11 +14,10 @@ import sys
 import time
 from types import TracebackType
 
-import mujoco
 from tqdm import tqdm
 
 UPDATE_EVERY_S = 0.05
-"""Simulated time between two redraws [s] (100 control steps; a redraw costs ~10 µs)."""
+"""Simulated time between two redraws [s] (100 control steps at 2 kHz)."""
 
 
 def progress_enabled(quiet: bool) -> bool:
@@ -26,29 +25,72 @@ def progress_enabled(quiet: bool) -> bool:
     return not quiet and sys.stderr.isatty()
 
 
-class SimulationProgress:
-    """A context manager drawing a bar of the simulated time of the MuJoCo runs inside it.
+class _ProgressController:
+    """Forwards every call to the wrapped controller; ``step`` also moves the bar."""
 
-    Args:
-        total_s: Simulated duration of one run [s] (``None``: unknown, no percentage).
-        label: Text before the bar (the scenario name).
-        enabled: Draw anything at all (see :func:`progress_enabled`).
-    """
-
-    def __init__(self, total_s: float | None, label: str, *, enabled: bool) -> None:
-        self.total_s = total_s
-        self.label = label
-        self.enabled = enabled
-        self._bar: tqdm | None = None
+    def __init__(self, inner, bar: tqdm) -> None:
+        self._inner = inner
+        self._bar = bar
         self._shown_s = 0.0
-        self._started = 0.0
-        self._previous = None
+        self._steps = 0
+        self._started = time.perf_counter()
 
-    def __enter__(self) -> SimulationProgress:
-        if self.enabled:
-            self._previous = mujoco.get_mjcb_control()
-            self._bar = self._new_bar()
-            mujoco.set_mjcb_control(self._on_step)
+    def __getattr__(self, name: str):  # set_command and the rest, only if the inner has them
+        return getattr(self._inner, name)
+
+    def reset(self, *args, **kwargs):
+        self._started = time.perf_counter()
+        return self._inner.reset(*args, **kwargs)
+
+    def step(self, sensors, t: float):
+        self._steps += 1
+        if t - self._shown_s >= UPDATE_EVERY_S:
+            wall_s = time.perf_counter() - self._started
+            self._bar.update(t - self._shown_s)
+            self._shown_s = t
+            rtf = f", real-time factor {t / wall_s:.2f}" if wall_s > 0 else ""
+            self._bar.set_postfix_str(f"{self._steps} control steps{rtf}")
+        return self._inner.step(sensors, t)
+
+
+def with_progress(controller, name: str, bar: tqdm):
+    """``controller`` wrapped to move ``bar``; its class is named ``name``, which the runner
+    records as the controller's name in the metrics (as for a controller given by name)."""
+    named = type(name, (_ProgressController,), {})
+    return named(controller, bar)
+
+
+def simulation_bar(duration_s: float, label: str, *, enabled: bool) -> tqdm:
+    """A bar of ``duration_s`` simulated seconds (disabled: draws nothing)."""
+    return tqdm(
+        total=duration_s,
+        desc=label,
+        unit="sim s",
+        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} sim s "
+        "[{elapsed}<{remaining}{postfix}]",
+        leave=False,
+        disable=not enabled,
+        file=sys.stderr,
+    )
+
+
+class ScenarioProgress:
+    """A bar over a sweep's scenarios; :meth:`done` advances it with the scenario's result."""
+
+    def __init__(self, total: int, *, enabled: bool) -> None:
+        self._bar = tqdm(
+            total=total, desc="scenarios", unit="scenario", disable=not enabled, file=sys.stderr
+        )
+
+    def done(self, text: str) -> None:
+        self._bar.set_postfix_str(text, refresh=False)
+        self._bar.update(1)
+
+    def write(self, line: str) -> None:
+        """Print a line above the bar (plain ``print`` when the bar is disabled)."""
+        self._bar.write(line, file=sys.stdout)
+
+    def __enter__(self) -> ScenarioProgress:
         return self
 
     def __exit__(
@@ -57,48 +99,4 @@ class SimulationProgress:
         err: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        if self._bar is not None:
-            mujoco.set_mjcb_control(self._previous)
-            self._bar.close()
-            self._bar = None
-
-    def set_label(self, label: str) -> None:
-        """Name the run that comes next (a sweep's next scenario)."""
-        self.label = label
-        if self._bar is not None:
-            self._bar.set_description_str(label, refresh=False)
-
-    def _new_bar(self) -> tqdm:
-        self._shown_s = 0.0
-        self._started = time.perf_counter()
-        return tqdm(
-            total=self.total_s,
-            desc=self.label,
-            unit="sim s",
-            unit_scale=False,
-            bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} sim s "
-            "[{elapsed}<{remaining}, {postfix}]"
-            if self.total_s
-            else "{desc}: {n:.1f} sim s [{elapsed}, {postfix}]",
-            leave=False,
-            file=sys.stderr,
-        )
-
-    def _on_step(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        t = float(data.time)
-        bar = self._bar
-        if bar is None:
-            return
-        if t + 1e-12 < self._shown_s:  # a new run started at t = 0
-            bar.close()
-            self._bar = bar = self._new_bar()
-        if t - self._shown_s < UPDATE_EVERY_S:
-            return
-        wall = time.perf_counter() - self._started
-        steps = round(t / float(model.opt.timestep))
-        bar.update(t - self._shown_s)
-        self._shown_s = t
-        bar.set_postfix_str(
-            f"{steps} steps, real-time factor {t / wall:.2f}" if wall > 0 else f"{steps} steps",
-            refresh=True,
-        )
+        self._bar.close()
