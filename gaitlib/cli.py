@@ -15,7 +15,9 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -27,8 +29,28 @@ from gaitlib.errors import GaitlibError
 from gaitlib.resources import Kind, resolve, shipped
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_BROKEN_PIPE = 0, 1, 2, 130, 141
-# IPOPT's status when the user interrupts it (CasADi turns SIGINT into a user stop).
-INTERRUPT_STATUSES = frozenset({"User_Requested_Stop", "NonIpopt_Exception_Thrown"})
+
+
+class _CtrlC:
+    """Remembers a Ctrl-C that a solver swallowed.
+
+    CasADi catches the KeyboardInterrupt raised inside IPOPT and IPOPT returns
+    ``NonIpopt_Exception_Thrown``, which reaches us as a solver failure; the handler below has
+    run by then, so :func:`main` can report it as the interrupt it was.
+    """
+
+    pressed = False
+
+    @classmethod
+    def handler(cls, signum, frame) -> None:
+        cls.pressed = True
+        raise KeyboardInterrupt
+
+    @classmethod
+    def check(cls, *_args) -> None:
+        """Stop between two solves of a build when a solve was interrupted."""
+        if cls.pressed:
+            raise KeyboardInterrupt
 
 
 def _inputs(kind: Kind, name: str) -> Path:
@@ -248,6 +270,7 @@ def _cmd_build(args: argparse.Namespace) -> int:
         workers=args.workers,
         scheduler=scheduler,
         log=None if args.quiet else print,
+        progress=_CtrlC.check,
         command="gaitlib build " + " ".join(sys.argv[2:]),
     )
     print(report.summary())
@@ -360,15 +383,13 @@ def _cmd_experiments(args: argparse.Namespace) -> int:
     return EXIT_OK if all(r.passed for r in rows) else EXIT_FAILURE
 
 
-def _interrupted(err: BaseException) -> bool:
-    """A solver failure that was the user's Ctrl-C (IPOPT's user-stop status)."""
-    return getattr(err, "status", None) in INTERRUPT_STATUSES
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``gaitlib`` console script (the exit-code policy of the module doc)."""
     parser = build_parser(sys.modules[__name__])
     args = parser.parse_args(argv)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, _CtrlC.handler)
+    _CtrlC.pressed = False
     try:
         return args.func(args)
     except RefusedInputError as err:
@@ -381,13 +402,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         # The reader is gone: say nothing, and keep the interpreter's final flush quiet.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_BROKEN_PIPE
-    except GaitlibError as err:
-        if _interrupted(err):
+    except (GaitlibError, OSError) as err:
+        if _CtrlC.pressed:  # a solver failure that was the user's Ctrl-C
             print("gaitlib: interrupted", file=sys.stderr)
             return EXIT_INTERRUPTED
-        print(f"gaitlib {args.command}: error: {err}", file=sys.stderr)
-        return EXIT_FAILURE
-    except OSError as err:
         print(f"gaitlib {args.command}: error: {err}", file=sys.stderr)
         return EXIT_FAILURE
 
