@@ -10,7 +10,7 @@ the low-level h5py error is chained as its cause.
 from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import h5py
@@ -22,7 +22,12 @@ from gaitlib.library.interpolated import InterpolatedGait, gait_at
 from gaitlib.library.model_info import ModelInfo
 from gaitlib.library.parser import parse_library
 from gaitlib.library.records import GaitRecord, check_library_gaits
-from gaitlib.library.schema import SCHEMA_VERSION, SchemaVersion, check_name
+from gaitlib.library.schema import (
+    SCHEMA_VERSION,
+    SchemaVersion,
+    check_name,
+    verification_attribute,
+)
 
 
 def checked_provenance(provenance: Mapping[str, object]) -> dict[str, check.ScalarValue]:
@@ -111,6 +116,7 @@ class GaitLibrary(check.ExactEquality):
             raise LibraryFileError(
                 path, f"corrupt content ({type(err).__name__}: {err}); regenerate the file"
             ) from err
+        contents["gaits"] = [_current_names(gait) for gait in contents["gaits"]]
         try:
             return cls(**contents)
         except ConfigError as err:
@@ -154,6 +160,14 @@ class GaitLibrary(check.ExactEquality):
 
     def __iter__(self) -> Iterator[GaitRecord]:
         return iter(self.gaits.values())
+
+
+def _current_names(gait: GaitRecord) -> GaitRecord:
+    """The gait with schema-1.0 verification names (``verify_<check>``) renamed to 1.1's."""
+    if all(verification_attribute(k) == k for k in gait.verification):
+        return gait
+    renamed = {verification_attribute(k): v for k, v in gait.verification.items()}
+    return replace(gait, verification=renamed)
 
 
 def read_library(path: Path | str) -> GaitLibrary:

@@ -85,8 +85,46 @@ class SchemaVersion(NamedTuple):
         return f"{self.major}.{self.minor}"
 
 
-SCHEMA_VERSION = SchemaVersion(1, 0)
-"""The version this gaitlib writes."""
+SCHEMA_VERSION = SchemaVersion(1, 1)
+"""The version this gaitlib writes.
+
+1.1: the optional attributes of a gait's ``verification`` group carry their units in their names
+(:data:`VERIFICATION_ATTRIBUTES`); 1.0 wrote ``verify_<check>``. The group is free-form, so a 1.0
+reader still reads 1.1 files, and this reader renames 1.0's attributes on reading.
+"""
+
+LEGACY_VERIFY_PREFIX = "verify_"
+"""Prefix of the verification attributes in schema 1.0 (and of the verifier's report keys)."""
+
+VERIFICATION_ATTRIBUTES: dict[str, str] = {
+    # check of gaitlib.library.verify -> attribute of the verification group: the worst value
+    "dynamics_node": "dynamics_node_residual_N_Nm",  # N on translations, N·m on rotations
+    "dynamics_midpoint": "dynamics_midpoint_residual_N_Nm",
+    "stance_slip": "stance_slip_m",
+    "sole_rotation": "sole_rotation_rad",
+    "internal_constraints": "internal_constraints_residual_m_rad",
+    "normal_force_deficit": "normal_force_deficit_N",
+    "friction_excess": "friction_excess_ratio",  # |F_t| / F_z - mu
+    "cop_excess": "cop_excess_m",
+    "roll_moment": "roll_moment_Nm",
+    "ground_penetration": "ground_penetration_m",
+    "touchdown_height": "touchdown_height_m",
+    "impact_velocity": "impact_velocity_error_mps_radps",
+    "periodicity": "periodicity_error_m_rad",
+    "speed_error": "speed_error_mps",
+    "torque_ratio": "torque_limit_ratio",  # |tau| / limit
+    "joint_limit_excess": "joint_limit_excess_rad",
+}
+"""Names, with units, of the verification attributes (``docs/library-format.md``)."""
+
+
+def verification_attribute(key: str) -> str:
+    """The schema-1.1 name of a verification entry: ``verify_<check>`` gets its unit; any other
+    key (already current, or one this gaitlib does not know) is kept."""
+    if key.startswith(LEGACY_VERIFY_PREFIX):
+        return VERIFICATION_ATTRIBUTES.get(key[len(LEGACY_VERIFY_PREFIX) :], key)
+    return key
+
 
 READABLE_MAJORS = frozenset({1})
 """Major versions this gaitlib reads (any minor)."""

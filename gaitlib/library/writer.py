@@ -51,6 +51,7 @@ from gaitlib.library.schema import (
     SETTINGS_GROUP,
     TABLES_GROUP,
     VERIFICATION_GROUP,
+    verification_attribute,
 )
 
 
@@ -261,7 +262,9 @@ def _write_gait(group: h5py.Group, gait: GaitRecord) -> None:
         },
     )
     further = {
-        k: v for k, v in gait.verification.items() if k not in (VERIFIED, MAX_DYNAMICS_RESIDUAL)
+        verification_attribute(k): v
+        for k, v in gait.verification.items()
+        if k not in (VERIFIED, MAX_DYNAMICS_RESIDUAL)
     }
     if further:
         _set_attrs(group.create_group(VERIFICATION_GROUP), further)
