@@ -3,10 +3,10 @@
 For each gait :func:`plot_library` draws five figures over the gait's time axis, with the domain
 boundaries marked:
 
-* ``joints``: joint positions [rad];
-* ``outputs``: each virtual-constraint output's Bézier curve, its control points placed at
-  phases ``s = i / M``, and the output sampled from the stored configurations (domain extra
-  ``outputs``) when present;
+* ``joints``: joint positions [rad], a colour per joint kind and a line style per side;
+* ``outputs``: each virtual-constraint output's Bézier curve [rad or m], its control points
+  placed at phases ``s = i / M``, and the output sampled from the stored configurations (domain
+  extra ``outputs``) when present;
 * ``torques``: actuator torques [N·m] with the model's limits when they are known;
 * ``grf``: the contact force: normal force ``F_z``, tangential ``|F_t|`` against the friction
   cone bound ``μ F_z`` [N];
@@ -73,14 +73,42 @@ def torque_limits_Nm(model: ModelInfo) -> np.ndarray | None:
     return np.asarray(robot.torque_limits(), dtype=float)
 
 
+SIDE_LINE_STYLES = {"left": "-", "right": "--"}
+"""Line style of a joint by its side (``left-…`` solid, ``right-…`` dashed)."""
+
+
+def joint_styles(joint_names: tuple[str, ...] | list[str]) -> list[dict[str, str]]:
+    """Distinguishable Matplotlib styles, one per joint: a colour per joint kind (``hip-roll``,
+    ``knee``, …, shared by both legs) and a line style per side; names without a side get
+    colour × style combinations."""
+    kinds: dict[str, int] = {}
+    styles = []
+    for j, name in enumerate(joint_names):
+        side, _, kind = name.partition("-")
+        if side in SIDE_LINE_STYLES and kind:
+            index = kinds.setdefault(kind, len(kinds))
+            styles.append({"color": f"C{index % 10}", "ls": SIDE_LINE_STYLES[side]})
+        else:
+            styles.append({"color": f"C{j % 10}", "ls": ("-", "--", ":", "-.")[(j // 10) % 4]})
+    return styles
+
+
+def output_unit(name: str) -> str:
+    """Unit of a virtual-constraint output: m for heights and foot positions, else rad."""
+    lengths = ("com_height", "swing_foot_x", "swing_foot_y", "swing_foot_z")
+    return "m" if name in lengths else "rad"
+
+
 def plot_joints(gait: GaitRecord, model: ModelInfo, path: Path) -> Path:
-    """Joint positions over the gait."""
+    """Joint positions over the gait (colour: joint kind; solid left, dashed right)."""
     fig = Figure(figsize=(10, 5.5), layout="constrained")
     ax = fig.add_subplot()
-    for j, name in enumerate(model.joint_names):
-        t = np.concatenate([d.t for d in gait.domains])
+    t = np.concatenate([d.t for d in gait.domains])
+    for j, (name, style) in enumerate(
+        zip(model.joint_names, joint_styles(model.joint_names), strict=True)
+    ):
         q = np.concatenate([d.q[:, 7 + j] for d in gait.domains])
-        ax.plot(t, q, label=name, lw=1.2)
+        ax.plot(t, q, label=name, lw=1.2, **style)
     _mark_domains(ax, gait)
     ax.set(xlabel="t [s]", ylabel="joint position [rad]", title=_title(gait, "joints"))
     ax.legend(fontsize=7, ncol=2, loc="center left", bbox_to_anchor=(1.0, 0.5))
@@ -113,6 +141,7 @@ def plot_outputs(gait: GaitRecord, model: ModelInfo, path: Path) -> Path:
             continue
         ax.set_title(names[i], fontsize=9)
         ax.set_xlabel("t [s]", fontsize=8)
+        ax.set_ylabel(f"[{output_unit(names[i])}]", fontsize=8)
         _mark_domains(ax, gait)
     axes[0].legend(fontsize=7)
     fig.suptitle(
@@ -141,7 +170,7 @@ def plot_torques(gait: GaitRecord, model: ModelInfo, path: Path, limits: np.ndar
                 ax.axhline(sign * limits[i], color="r", lw=0.8, ls="--")
         ax.set_title(names[i], fontsize=9)
         ax.set_xlabel("t [s]", fontsize=8)
-        ax.set_ylabel("[N·m]", fontsize=8)
+        ax.set_ylabel("torque [N·m]", fontsize=8)
         _mark_domains(ax, gait)
     what = "torques" + (" (limits dashed)" if limits is not None else " (limits unknown)")
     fig.suptitle(_title(gait, what), fontsize=9)
