@@ -23,8 +23,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from gaitlib import cli_checks as checks
+from gaitlib import cli_parser
 from gaitlib.cli_checks import RefusedInputError
-from gaitlib.cli_parser import build_parser
 from gaitlib.errors import GaitlibError
 from gaitlib.resources import Kind, resolve, shipped
 
@@ -383,9 +383,14 @@ def _cmd_experiments(args: argparse.Namespace) -> int:
     return EXIT_OK if all(r.passed for r in rows) else EXIT_FAILURE
 
 
+def build_parser() -> argparse.ArgumentParser:
+    """The ``gaitlib`` argument parser (:mod:`gaitlib.cli_parser`) bound to these commands."""
+    return cli_parser.build_parser(sys.modules[__name__])
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``gaitlib`` console script (the exit-code policy of the module doc)."""
-    parser = build_parser(sys.modules[__name__])
+    parser = build_parser()
     args = parser.parse_args(argv)
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, _CtrlC.handler)

@@ -119,7 +119,7 @@ def build_parser(commands: ModuleType) -> argparse.ArgumentParser:
     p.add_argument("--incline", type=finite_float, default=0.0, help="incline [deg], 0..20")
     p.add_argument("--speed", type=finite_float, default=0.5, help="average speed [m/s]")
     p.add_argument("--step-duration", type=finite_float, default=0.4, help="step duration [s]")
-    p.add_argument("--nodes", type=integer_from(2), default=10, help="collocation intervals/step")
+    p.add_argument("--nodes", type=integer_from(1), default=10, help="collocation intervals/step")
     p.add_argument("--max-iter", type=integer_from(1), default=1000, help="IPOPT iteration limit")
     p.add_argument("--warm-start", metavar="LIBRARY", help="library whose nearest gait starts it")
     p.add_argument("--out", metavar="FILE", help="library file (default library/<gait id>.h5)")

@@ -16,8 +16,8 @@ from pathlib import Path
 import pytest
 
 import gaitlib
-from gaitlib.cli import EXIT_BROKEN_PIPE, EXIT_USAGE, main
-from gaitlib.cli_parser import CONTROLLERS, build_parser
+from gaitlib.cli import EXIT_BROKEN_PIPE, EXIT_USAGE, build_parser, main
+from gaitlib.cli_parser import CONTROLLERS
 from gaitlib.resources import Kind, resolve, shipped
 
 GAIT = "incline_00.0deg_speed_0.50mps"
@@ -114,7 +114,7 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(argv, empty_cwd, cap
 
 def test_every_sub_command_is_driven_with_bad_input():
     """The table above covers each sub-command of the parser."""
-    parser = build_parser(sys.modules["gaitlib.cli"])
+    parser = build_parser()
     sub = parser._subparsers._group_actions[0]
     commands = set(sub.choices) - {"model"} | {"model convert"}
     covered = {" ".join(a[:2]) if a[0] == "model" else a[0] for _, a in BAD_INPUTS}
@@ -123,7 +123,7 @@ def test_every_sub_command_is_driven_with_bad_input():
 
 def test_every_sub_command_has_a_description_and_examples():
     """`gaitlib COMMAND --help` describes the command and shows at least one example."""
-    parser = build_parser(sys.modules["gaitlib.cli"])
+    parser = build_parser()
     sub = parser._subparsers._group_actions[0]
     for name, command in sub.choices.items():
         if name == "model":
