@@ -223,9 +223,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         print(f"{scenario.name}: {scenario.duration_s:g} s with the {controller} controller")
     enabled = progress_enabled(args.quiet)
     with simulation_bar(scenario.duration_s, scenario.name, enabled=enabled) as bar:
-        running = make_controller(controller, cassie, library)
+        running = controller  # by name: the runner builds it (and records the name)
         if enabled:
-            running = with_progress(running, controller, bar)
+            running = with_progress(make_controller(controller, cassie, library), controller, bar)
         metrics = run_scenario(
             scenario,
             running,
@@ -395,10 +395,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, _CtrlC.handler)
     _CtrlC.pressed = False
+    command = " ".join(filter(None, (args.command, getattr(args, "model_command", None))))
     try:
         return args.func(args)
     except RefusedInputError as err:
-        print(f"gaitlib {args.command}: error: {err}", file=sys.stderr)
+        print(f"gaitlib {command}: error: {err}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("gaitlib: interrupted", file=sys.stderr)
@@ -411,7 +412,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if _CtrlC.pressed:  # a solver failure that was the user's Ctrl-C
             print("gaitlib: interrupted", file=sys.stderr)
             return EXIT_INTERRUPTED
-        print(f"gaitlib {args.command}: error: {err}", file=sys.stderr)
+        print(f"gaitlib {command}: error: {err}", file=sys.stderr)
         return EXIT_FAILURE
 
 
