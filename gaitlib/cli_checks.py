@@ -18,10 +18,10 @@ from urllib.parse import urlsplit
 import gaitlib
 from gaitlib.errors import GaitlibError
 
-MAX_RECIPE_GAITS = 10_000
+MAX_RECIPE_GAITS = 10_000  # docs/decisions/0200-cli-input-limits.md
 """Largest recipe grid accepted: 10⁴ gaits are weeks of solves; more is a typo in ``step``."""
 
-SCHEDULER_CONNECT_TIMEOUT_S = 3.0
+SCHEDULER_CONNECT_TIMEOUT_S = 3.0  # docs/decisions/0200-cli-input-limits.md
 """How long ``build --scheduler`` waits for the scheduler's port before refusing [s]."""
 
 _PACKAGE_DIR = Path(gaitlib.__file__).resolve().parent
