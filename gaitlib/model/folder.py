@@ -1,9 +1,10 @@
 """The model folder ``models/cassie/`` as a whole, as ``gaitlib model convert`` writes it.
 
 Menagerie-style, the folder opens as it is: ``cassie_mujoco.xml`` names its meshes without a
-folder and sets ``<compiler meshdir="assets"/>``, and ``assets/`` beside it holds the STL files
-copied from the installed ``example-robot-data``, so MuJoCo resolves them relative to the file
-(``mujoco.MjModel.from_xml_path``, ``python -m mujoco.viewer``) from a checkout or from the
+folder and sets ``<compiler meshdir="assets"/>`` (an element of its own), and ``assets/``
+beside it holds the STL files copied from the installed ``example-robot-data``, so MuJoCo
+resolves them relative to the file (``mujoco.MjModel.from_xml_path``,
+``python -m mujoco.viewer``) from a checkout or from the
 installed package (``gaitlib/_models/cassie``).
 
 =====================  ==============================================================
@@ -59,7 +60,9 @@ def mujoco_model_text() -> str:
             "gaitlib.sim.mjcf changed its compiler line or header; update "
             "gaitlib.model.folder to set the mesh folder"
         )
-    compiler = _COMPILER.replace('"/>', f'" meshdir="{ASSETS_DIR}"/>')
+    # Its own element before the generator's: a later <compiler meshdir> (a user's edit of a
+    # copy) still overrides it, and the generator's line stays as it writes it.
+    compiler = f'  <compiler meshdir="{ASSETS_DIR}"/>\n{_COMPILER}'
     return text.replace(_COMPILER, compiler, 1).replace(_HEADER, _FOLDER_HEADER, 1)
 
 

@@ -7,7 +7,8 @@
   Copyright (c) 2018 Agility Robotics, ISC licence (see the SDF's notice).
 -->
 <mujoco model="cassie">
-  <compiler angle="radian" autolimits="true" meshdir="assets"/>
+  <compiler meshdir="assets"/>
+  <compiler angle="radian" autolimits="true"/>
   <option timestep="0.0005" cone="elliptic" impratio="100"/>
   <default>
     <geom contype="0" conaffinity="0" condim="3" solref="0.005 1"/>
