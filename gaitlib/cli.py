@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import signal
 import sys
 import threading
@@ -29,6 +30,9 @@ from gaitlib.errors import GaitlibError
 from gaitlib.resources import Kind, resolve, shipped
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_BROKEN_PIPE = 0, 1, 2, 130, 141
+
+
+_ROW_DONE = re.compile(r"^\[\d+/\d+\] \S+: (pass|FAIL)")
 
 
 class _CtrlC:
@@ -349,7 +353,8 @@ def _cmd_edit(args: argparse.Namespace) -> int:
 def _cmd_experiments(args: argparse.Namespace) -> int:
     from gaitlib.sim.experiments import PAPER_EXPERIMENTS
 
-    known = [name for _, name in PAPER_EXPERIMENTS]
+    # Rows are Experiment records with a .name (after the experiments merge) or (group, name).
+    known = [getattr(e, "name", None) or e[1] for e in PAPER_EXPERIMENTS]
     unknown = [name for name in args.only or () if name not in known]
     if unknown:
         raise RefusedInputError(
@@ -367,8 +372,8 @@ def _cmd_experiments(args: argparse.Namespace) -> int:
         def log(line: str) -> None:
             if not args.quiet:
                 bar.write(line)
-            if line.endswith((": pass", ": FAIL")):
-                bar.done(line.split("] ")[-1])
+            if _ROW_DONE.match(line):  # "[3/22] walkway_0.5mps: pass" (or "FAIL reasons")
+                bar.done(line.split("] ", 1)[-1])
 
         rows = run_experiments(
             out_dir,
