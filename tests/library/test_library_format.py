@@ -131,7 +131,7 @@ def test_file_layout_is_the_documented_one(library_path, model, gaits):
     gait = gaits[0]
     with h5py.File(library_path, "r") as h5:
         assert h5.attrs["format"].decode() == FORMAT_NAME  # fixed-length UTF-8 strings
-        assert h5.attrs["schema_version"].decode() == "1.0"
+        assert h5.attrs["schema_version"].decode() == str(SCHEMA_VERSION)
         assert list(h5["model/joint_names"].asstr()[()]) == list(model.joint_names)
         assert h5["model/armature"].shape == (26,)
         g = h5[f"gaits/{gait.gait_id}"]
@@ -213,7 +213,7 @@ def test_reader_refuses_newer_major_version_saying_to_upgrade(library_path):
     with pytest.raises(SchemaVersionError) as excinfo:
         GaitLibrary.open(path)
     error = excinfo.value
-    assert (error.expected, error.found) == ("1.0", "2.0")
+    assert (error.expected, error.found) == (str(SCHEMA_VERSION), "2.0")
     assert "upgrade gaitlib" in str(error) and str(path) in str(error)
     assert snapshot(path) == before
 

@@ -17,7 +17,6 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
-from numeric_text import assert_same_up_to_rounding
 from scipy.linalg import null_space
 
 from gaitlib.errors import GaitlibError, ModelError
@@ -25,7 +24,7 @@ from gaitlib.model.cassie import internal_constraint_residual, load_cassie
 from gaitlib.model.description import load_description
 from gaitlib.model.sdf import read_sdf
 from gaitlib.model.source import cassie_description_dir, generated_model_dir
-from gaitlib.sim.mjcf import MJCF_FILE, TIMESTEP_S, cassie_mjcf_text
+from gaitlib.sim.mjcf import MJCF_FILE, TIMESTEP_S
 from gaitlib.sim.model import full_mass_matrix, load_mujoco_model
 from gaitlib.sim.names import JOINT_NAMES, MOTOR_NAMES, PELVIS_BODY
 from gaitlib.sim.pose import efc_jacobian
@@ -65,17 +64,11 @@ def standing(cassie, design):
     return d, q
 
 
-def test_regenerating_from_the_installed_package_reproduces_the_shipped_mjcf():
-    """The committed cassie_mujoco.xml is what the generator writes today, up to the last
-    digits of its numbers (``numeric_text``: they follow the NumPy build)."""
-    shipped = (generated_model_dir() / MJCF_FILE).read_text(encoding="utf-8")
-    assert_same_up_to_rounding(cassie_mjcf_text(), shipped, name=MJCF_FILE)
-
-
-def test_shipped_mjcf_holds_no_absolute_path():
-    """Mesh files are bare names; the loader supplies the installed package's meshes folder."""
+def test_shipped_mjcf_reads_its_meshes_from_its_own_assets_folder():
+    """Mesh files are bare names under ``meshdir="assets"``: the folder opens in plain MuJoCo
+    (its regeneration is tested in tests/model)."""
     text = (generated_model_dir() / MJCF_FILE).read_text(encoding="utf-8")
-    assert 'meshdir="' not in text
+    assert 'meshdir="assets"' in text
     assert not re.search(r'file="[^"]*[/\\]', text)
     assert not re.search(r'="(/|[A-Za-z]:\\)', text)  # no attribute starts with an absolute path
 
