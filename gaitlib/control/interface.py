@@ -10,11 +10,16 @@ A controller that walks on command also implements :class:`Commandable`: the sim
 ``set_command(speed_mps)`` before every ``step`` with the scenario's commanded forward speed
 relative to the surface under the robot.
 
-The state is a :class:`RobotState`: joint positions and velocities by joint name (Agility's
-MuJoCo Cassie names, e.g. ``left-knee``) and the pelvis pose and twist. Torques are returned by
-actuator name (``left-hip-roll``, ``left-hip-yaw``, ``left-hip-pitch``, ``left-knee``,
-``left-foot``, and ``right-…``) on the **motor side** [N·m]: the joint torque is the gear ratio
-times this value. The simulator clips them to the motor limits and treats missing names as 0.
+The state is a :class:`RobotState` **in the robot's conventions** (Agility's Cassie: its state
+messages and its MuJoCo model), whatever model a simulator runs: joint positions and velocities
+by joint name (``left-knee``) measured from Agility's zeros about Agility's axes, motor positions
+and velocities by actuator name on the motor side, and the pelvis pose and twist. Torques are
+returned by actuator name (``left-hip-roll``, ``left-hip-yaw``, ``left-hip-pitch``,
+``left-knee``, ``left-foot``, and ``right-…``) on the **motor side** [N·m], positive about
+Agility's joint axis: the joint torque is the gear ratio times this value. The simulator clips
+them to the motor limits and treats missing names as 0. The table of every quantity is in
+``docs/controller.md`` ("The robot interface"); the map onto the design model's coordinates is
+:class:`gaitlib.control.state_map.StateMap` with :mod:`gaitlib.robot.conventions`.
 
 This module imports nothing from gaitlib: controllers depend on it, never the other way.
 """
@@ -32,15 +37,20 @@ import numpy as np
 class RobotState:
     """One measurement of the robot, as a controller receives it (possibly with sensor noise).
 
+    Every quantity is in the robot's conventions (Agility's; see the module doc).
+
     Attributes:
         time_s: Simulation time of the measurement [s].
-        joint_position_rad: Joint angles [rad] by joint name (1-DoF joints only).
+        joint_position_rad: Joint angles [rad] by joint name (1-DoF joints of the legs).
         joint_velocity_radps: Joint rates [rad/s] by joint name.
         pelvis_position_in_world_m: Pelvis (root body) origin in the world (3,) [m].
         pelvis_quaternion_in_world: Pelvis orientation, unit quaternion ``w x y z`` (4,).
         pelvis_linear_velocity_in_world_mps: Pelvis origin velocity in world axes (3,) [m/s].
         pelvis_angular_velocity_in_pelvis_radps: Pelvis angular velocity in pelvis axes (3,)
             [rad/s], what the IMU gyro measures.
+        motor_position_rad: Rotor angles [rad] by actuator name: gear × the driven joint's
+            angle (what MuJoCo's ``actuatorpos`` sensors of Agility's model report).
+        motor_velocity_radps: Rotor rates [rad/s] by actuator name.
     """
 
     time_s: float
@@ -52,6 +62,8 @@ class RobotState:
     )
     pelvis_linear_velocity_in_world_mps: np.ndarray = field(default_factory=lambda: np.zeros(3))
     pelvis_angular_velocity_in_pelvis_radps: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    motor_position_rad: Mapping[str, float] = field(default_factory=dict)
+    motor_velocity_radps: Mapping[str, float] = field(default_factory=dict)
 
 
 @runtime_checkable

@@ -1,10 +1,13 @@
-"""The measured robot state in the design model's coordinates.
+"""The measured robot state in the design model's coordinates, and torques back.
 
-The simulator (and the robot) report joint angles by Agility joint name and the pelvis pose and
-twist (:class:`~gaitlib.control.interface.RobotState`). The design model (Pinocchio free-flyer
-layout, ``nq = 21``, ``nv = 20``) has the same joint names and zeros for its 14 leg joints
-(hip roll, hip yaw, hip pitch, knee, shin = knee spring, tarsus, foot per leg) and the pelvis as
-its base. What does not carry over:
+The simulator (and the robot) report joint angles by Agility joint name in Agility's
+conventions, and the pelvis pose and twist (:class:`~gaitlib.control.interface.RobotState`).
+The design model (Pinocchio free-flyer layout, ``nq = 21``, ``nv = 20``) has the same joint
+names for its 14 leg joints (hip roll, hip yaw, hip pitch, knee, shin = knee spring, tarsus,
+foot per leg) and the pelvis as its base, but its own zeros and axes: each joint is mapped with
+the robot's conventions (:mod:`gaitlib.robot.conventions`, Agility's by default),
+``q_design = sign · (q_robot − offset)``, ``v_design = sign · v_robot``. Torques go the other
+way with :meth:`StateMap.robot_torques`. What does not carry over:
 
 * the **heel springs** are welded in the design model (their closure is rigid); their measured
   deflection is not folded into the design coordinates. It is still visible in the tarsus angle
@@ -27,8 +30,9 @@ import numpy as np
 
 from gaitlib.control.interface import RobotState
 from gaitlib.model.cassie import CassieModel
+from gaitlib.robot.conventions import RobotConventions, agility_conventions
 
-__all__ = ["StateMap", "quaternion_wxyz_to_matrix"]
+__all__ = ["InRobotConventions", "StateMap", "quaternion_wxyz_to_matrix"]
 
 _QUATERNION_NORM_TOLERANCE = 0.1
 
@@ -51,12 +55,30 @@ class StateMap:
 
     Args:
         robot: The design model.
+        conventions: The robot's conventions (default: Agility's).
     """
 
-    def __init__(self, robot: CassieModel) -> None:
+    def __init__(self, robot: CassieModel, conventions: RobotConventions | None = None) -> None:
+        self.conventions = conventions or agility_conventions()
         self.joint_names = robot.joint_names
         self._nq, self._nv = robot.nq, robot.nv
         self._joints = operator.itemgetter(*self.joint_names)  # one call for every joint
+        mapped = [self.conventions.joint(name) for name in self.joint_names]
+        self._sign = np.array([j.sign for j in mapped], dtype=float)
+        self._offset = np.array([j.offset_rad for j in mapped])
+        self.actuator_names = robot.actuator_names
+        gears = {a.joint: a.gear_ratio for a in robot.description.actuators}
+        self._design_gear = np.array([gears[n] for n in self.actuator_names])
+        motors = {m.name: m for m in self.conventions.motors}
+        self._robot_motors = self.conventions.motor_names
+        order = [self.actuator_names.index(n) for n in self._robot_motors]
+        self._robot_order = np.array(order, dtype=int)
+        self._torque_gain = np.array(
+            [
+                self.conventions.joint(motors[n].joint).sign * self._design_gear[i] / motors[n].gear
+                for n, i in zip(self._robot_motors, order, strict=True)
+            ]
+        )
 
     def design_state(self, state: RobotState) -> tuple[np.ndarray, np.ndarray] | None:
         """``(q (21,), v (20,))`` of ``state``, or ``None`` if the state is not usable.
@@ -81,6 +103,8 @@ class StateMap:
         w, x, y, z = w / norm, x / norm, y / norm, z / norm
         q[3:7] = (x, y, z, w)  # Pinocchio: x y z w
         q[7:] = joints
+        q[7:] -= self._offset
+        q[7:] *= self._sign
         # Pelvis-frame linear velocity Rᵀ v_world (R of quaternion_wxyz_to_matrix, unrolled).
         r00, r01, r02 = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
         r10, r11, r12 = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
@@ -92,6 +116,69 @@ class StateMap:
         )
         v[3:6] = omega
         v[6:] = rates
+        v[6:] *= self._sign
         if not np.isfinite(state_vector).all():
             return None
         return q, v
+
+    def robot_torques(self, design_motor_Nm: np.ndarray) -> dict[str, float]:
+        """The robot's motor-side torques [N·m] by actuator name, in the robot's actuator order,
+        from design motor-side torques (design actuator order, design signs, shape (10,))."""
+        values = self._torque_gain * np.asarray(design_motor_Nm, dtype=float)[self._robot_order]
+        return dict(zip(self._robot_motors, values.tolist(), strict=True))
+
+    def robot_state(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> RobotState:
+        """The :class:`RobotState` (robot's conventions) of a design state ``(q (21,), v (20,))``:
+        the inverse of :meth:`design_state` (joints the design model lacks are left out)."""
+        q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+        x, y, z, w = q[3:7]
+        R = quaternion_wxyz_to_matrix(w, x, y, z)
+        joints = self._sign * q[7:] + self._offset
+        rates = self._sign * v[6:]
+        return RobotState(
+            time_s=float(t),
+            joint_position_rad=dict(zip(self.joint_names, joints.tolist(), strict=True)),
+            joint_velocity_radps=dict(zip(self.joint_names, rates.tolist(), strict=True)),
+            pelvis_position_in_world_m=q[0:3].copy(),
+            pelvis_quaternion_in_world=np.array([w, x, y, z]),
+            pelvis_linear_velocity_in_world_mps=R @ v[0:3],
+            pelvis_angular_velocity_in_pelvis_radps=v[3:6].copy(),
+        )
+
+
+class InRobotConventions:
+    """A controller whose torques are in the design model's signs (design actuator order),
+    speaking the robot's conventions: its ``step`` torques go through
+    :meth:`StateMap.robot_torques`. :class:`~gaitlib.control.walking.WalkingController` needs
+    it until it calls ``robot_torques`` itself; its damping stop (a tick that counts an
+    ``invalid_state`` or ``tick_error`` fallback) already returns the robot's and is passed on.
+
+    Args:
+        controller: A controller with a ``state_map`` (:class:`StateMap`) attribute.
+    """
+
+    def __init__(self, controller) -> None:
+        self.controller = controller
+        self.state_map: StateMap = controller.state_map
+        self._names = self.state_map.actuator_names
+
+    def reset(self, state: RobotState) -> None:
+        self.controller.reset(state)
+
+    def set_command(self, forward_speed_mps: float) -> None:
+        self.controller.set_command(forward_speed_mps)
+
+    def step(self, state: RobotState, t: float) -> dict[str, float]:
+        before = self._stops()
+        torques = self.controller.step(state, t)
+        if self._stops() != before:  # the damping stop: already in the robot's conventions
+            return dict(torques)
+        design = np.array([torques.get(n, 0.0) for n in self._names])
+        return self.state_map.robot_torques(design)
+
+    def _stops(self) -> int:
+        fallbacks = getattr(getattr(self.controller, "status", None), "fallbacks", {})
+        return fallbacks.get("invalid_state", 0) + fallbacks.get("tick_error", 0)
+
+    def __getattr__(self, name: str):
+        return getattr(self.controller, name)

@@ -13,6 +13,8 @@ import mujoco
 import numpy as np
 
 from gaitlib.errors import ModelError
+from gaitlib.robot.conventions import RobotConventions
+from gaitlib.sim.names import PELVIS_BODY, SIDES
 
 _MAX_STEP = 0.2  # [rad] or [m], largest coordinate change per Gauss-Newton step
 _RCOND = 1e-6  # singular values below this fraction of the largest are ignored
@@ -195,3 +197,44 @@ def balanced_on_ground(
     adr = int(model.jnt_qposadr[model.body_jntadr[root]])
     q[adr : adr + 2] -= centre[:2]
     return q
+
+
+def standing_from_design(model: mujoco.MjModel, conventions: RobotConventions) -> np.ndarray:
+    """The design model's standing pose in ``model``'s coordinates, standing on the ground.
+
+    The design pose (:func:`gaitlib.model.standing_configuration`) is mapped through
+    ``conventions`` (the model's joint zeros and signs relative to the design's); the rods and
+    cranks start as gaitlib's parallelogram linkage has them (crank = foot angle, plantar rod
+    parallel to the tarsus) and are solved onto the model's ``connect`` equalities; then hip
+    pitch, knee, tarsus and toe move by a few hundredths of a radian so that the toe and heel
+    sites of both feet are on ``z = 0`` and the centre of mass is above their middle
+    (:func:`balanced_on_ground`), as for gaitlib's own keyframe.
+
+    Raises:
+        ModelError: a joint or site is missing, or the pose cannot be reached.
+    """
+    from gaitlib.model.cassie import load_cassie, standing_configuration
+
+    robot = load_cassie()
+    q_design = robot.to_pinocchio_q(standing_configuration(robot))
+    design = {name: float(q_design[robot.joints[name].index + 1]) for name in robot.joint_names}
+    for side in SIDES:
+        design[f"{side}-foot-crank"] = design[f"{side}-foot"]
+        design[f"{side}-plantar-rod"] = -design[f"{side}-foot"]
+        design[f"{side}-heel-spring"] = 0.0
+    qpos = model.qpos0.copy()
+    qpos[0:3] = q_design[0:3]
+    qpos[3:7] = (q_design[6], q_design[3], q_design[4], q_design[5])  # x y z w -> w x y z
+    for name, value in conventions.positions_to_robot(design).items():
+        qpos[model.joint(name).qposadr[0]] = value
+    for ball in conventions.balls:
+        adr = model.joint(ball.name).qposadr[0]
+        qpos[adr : adr + 4] = conventions.ball_to_robot(ball.name, (1.0, 0.0, 0.0, 0.0))
+    rods = [f"{side}-{j}" for side in SIDES for j in ("achilles-rod", "foot-crank", "plantar-rod")]
+    # Another model's rods and points differ from the SDF's by tenths of a millimetre: the
+    # tarsus takes up the difference (the heel springs stay at rest).
+    tarsi = [f"{side}-tarsus" for side in SIDES]
+    qpos = project_onto_equalities(model, qpos, rods + tarsi)
+    legs = [f"{side}-{j}" for side in SIDES for j in ("hip-pitch", "knee", "tarsus", "foot")]
+    soles = [f"{side}-{p}" for side in SIDES for p in ("toe", "heel")]
+    return balanced_on_ground(model, qpos, legs + rods, soles, PELVIS_BODY)

@@ -21,18 +21,19 @@ import json
 import math
 import os
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from gaitlib.control.interface import Controller, RobotState
+from gaitlib.control.interface import Controller
 from gaitlib.sim.errors import SimulationError
 from gaitlib.sim.model import MujocoCassie, load_mujoco_model
 from gaitlib.sim.names import FOOT_BODIES, SIDES, TOE_MOTORS
 from gaitlib.sim.pose import connect_errors
+from gaitlib.sim.robot_io import RobotIO
 from gaitlib.sim.scenario import Scenario, load_scenario
 from gaitlib.sim.video import OffscreenVideo
 from gaitlib.sim.world import World
@@ -56,11 +57,12 @@ def _standing(cassie: MujocoCassie, library: Path | None) -> Controller:
 
 
 def _walking(cassie: MujocoCassie, library: Path | None) -> Controller:
+    from gaitlib.control.state_map import InRobotConventions
     from gaitlib.control.walking import WalkingController
 
     if library is None:
         raise SimulationError("controller 'walking' needs a gait library; pass --library FILE")
-    return WalkingController(library)
+    return InRobotConventions(WalkingController(library))  # its torques in Agility's signs
 
 
 CONTROLLERS: dict[str, Callable[[MujocoCassie, Path | None], Controller]] = {
@@ -86,65 +88,7 @@ def make_controller(
     return factory(cassie, Path(library) if library is not None else None)
 
 
-# --- sensing ------------------------------------------------------------------------------------
-class _Sensors:
-    """Reads the robot's state out of MuJoCo, adding the scenario's noise."""
-
-    def __init__(self, world: World, scenario: Scenario, rng: np.random.Generator) -> None:
-        m = world.model
-        robot_root = world.pelvis
-        self._joints = [
-            (
-                mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j),
-                int(m.jnt_qposadr[j]),
-                int(m.jnt_dofadr[j]),
-            )
-            for j in range(m.njnt)
-            if int(m.jnt_type[j]) in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)
-            and m.body_rootid[m.jnt_bodyid[j]] == robot_root
-        ]
-        self._names = [name for name, _, _ in self._joints]
-        self._qadr = np.array([a for _, a, _ in self._joints], dtype=int)
-        self._dadr = np.array([v for _, _, v in self._joints], dtype=int)
-        self._data = world.data
-        self._qpos, self._qvel = world.data.qpos, world.data.qvel  # cached views
-        self._noise = scenario.noise
-        self._rng = rng
-
-    def read(self) -> RobotState:
-        d, n, rng = self._data, self._noise, self._rng
-        qpos, qvel = self._qpos, self._qvel
-        pos = dict(zip(self._names, qpos[self._qadr].tolist(), strict=True))
-        vel = dict(zip(self._names, qvel[self._dadr].tolist(), strict=True))
-        p, quat = qpos[0:3].copy(), qpos[3:7].copy()
-        v, w = qvel[0:3].copy(), qvel[3:6].copy()
-        if n.any:
-            k = len(self._joints)
-            if n.joint_position_rad > 0:
-                pos = {
-                    name: x + e
-                    for (name, x), e in zip(
-                        pos.items(), rng.normal(0, n.joint_position_rad, k), strict=True
-                    )
-                }
-            if n.joint_velocity_radps > 0:
-                vel = {
-                    name: x + e
-                    for (name, x), e in zip(
-                        vel.items(), rng.normal(0, n.joint_velocity_radps, k), strict=True
-                    )
-                }
-            if n.pelvis_position_m > 0:
-                p += rng.normal(0, n.pelvis_position_m, 3)
-            if n.pelvis_orientation_rad > 0:
-                mujoco.mju_quatIntegrate(quat, rng.normal(0, n.pelvis_orientation_rad, 3), 1.0)
-            if n.pelvis_linear_velocity_mps > 0:
-                v += rng.normal(0, n.pelvis_linear_velocity_mps, 3)
-            if n.pelvis_angular_velocity_radps > 0:
-                w += rng.normal(0, n.pelvis_angular_velocity_radps, 3)
-        return RobotState(float(d.time), pos, vel, p, quat, v, w)
-
-
+# --- sensing: the robot interface (gaitlib.sim.robot_io) -----------------------------------
 # --- bookkeeping --------------------------------------------------------------------------------
 @dataclass
 class _Log:
@@ -192,21 +136,6 @@ class _Contacts:
             elif bad is None:
                 bad = mujoco.mj_id2name(self._model, mujoco.mjtObj.mjOBJ_BODY, body)
         return feet, bad
-
-
-def _apply(
-    d: mujoco.MjData, torques: Mapping[str, float], actuators: dict[str, int], low, high
-) -> None:
-    d.ctrl[:] = 0.0
-    for name, value in torques.items():
-        i = actuators.get(name)
-        if i is None:
-            raise SimulationError(f"the controller returned a torque for unknown actuator {name!r}")
-        if not math.isfinite(value):
-            raise SimulationError(
-                f"the controller returned a non-finite torque for {name!r}: {value}"
-            )
-        d.ctrl[i] = min(max(value, low[i]), high[i])
 
 
 def write_text_atomic(path: Path, text: str) -> None:
@@ -284,11 +213,9 @@ def run_scenario(
     m, d = world.model, world.data
     world.place_robot(cassie.standing_qpos)
     rng = np.random.default_rng(seed)
-    sensors = _Sensors(world, scenario, rng)
+    sensors = RobotIO(world, cassie, scenario.noise, rng)  # Agility's conventions
     contacts = _Contacts(world)
     actuators = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i): i for i in range(m.nu)}
-    low = np.where(m.actuator_ctrllimited, m.actuator_ctrlrange[:, 0], -np.inf)
-    high = np.where(m.actuator_ctrllimited, m.actuator_ctrlrange[:, 1], np.inf)
     gear = m.actuator_gear[:, 0].copy()
     toe = {side: actuators[name] for side, name in zip(SIDES, TOE_MOTORS, strict=True)}
     set_command = getattr(controller, "set_command", None)
@@ -309,7 +236,7 @@ def run_scenario(
         if set_command is not None:
             set_command(scenario.robot.speed_profile_mps.value(t))
         torques = controller.step(sensors.read(), t)
-        _apply(d, torques, actuators, low, high)
+        sensors.apply(torques)
         d.xfrc_applied[world.pelvis, :3] = 0.0
         for push in scenario.pushes:
             if push.active(t):

@@ -14,8 +14,10 @@ all in the sagittal plane (about the pelvis y axis):
   sole points (toe and heel of both feet), along the pelvis heading, measured from their values
   at :meth:`StandingController.reset`.
 
-Kinematics come from the robot's own MuJoCo model (joint positions and velocities from the
-state; the rod joints stay at the standing pose, which moves the CoM by well under 1 mm). The
+The state arrives in Agility's conventions and the torques leave in them; a
+:class:`~gaitlib.sim.robot_io.ModelPort` maps both to and from the model's own coordinates,
+in which the PD laws are written. Kinematics come from the robot's own MuJoCo model (joint
+positions and velocities from the state; the rod joints stay at the standing pose, which moves the CoM by well under 1 mm). The
 toe motor is assumed to move the foot 1:1 (true for gaitlib's model, whose crank/rod/foot
 linkage is a parallelogram, and for Agility's, whose toe motor drives the foot joint).
 """
@@ -33,6 +35,7 @@ from gaitlib.errors import ConfigError
 from gaitlib.sim.model import MujocoCassie
 from gaitlib.sim.names import LEG_MOTORS, PELVIS_BODY, SIDES
 from gaitlib.sim.pose import project_onto_equalities
+from gaitlib.sim.robot_io import ModelPort
 
 _CHAIN = ("hip-pitch", "knee", "shin", "tarsus")  # joints between the pelvis and the foot
 
@@ -122,6 +125,7 @@ class StandingController:
     def __init__(self, cassie: MujocoCassie, gains: StandingGains | None = None) -> None:
         self.gains = gains or StandingGains()
         m = self._model = cassie.model
+        self._port = ModelPort(m, cassie)
         d = self._data = mujoco.MjData(m)
         # Views into the data, cached (each attribute access builds a new numpy view).
         self._qpos, self._qvel, self._xpos, self._xmat = d.qpos, d.qvel, d.xpos, d.xmat
@@ -219,7 +223,8 @@ class StandingController:
             name
             for j in range(m.njnt)
             if int(m.jnt_type[j]) != mujoco.mjtJoint.mjJNT_FREE
-            and (name := mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)).startswith(side)
+            and (name := mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)) is not None
+            and name.startswith(side)
             and name not in keep
         ]
         lengths = []
@@ -243,7 +248,8 @@ class StandingController:
         qpos[3:7] = state.pelvis_quaternion_in_world
         qvel[0:3] = state.pelvis_linear_velocity_in_world_mps
         qvel[3:6] = state.pelvis_angular_velocity_in_pelvis_radps
-        q, qd = state.joint_position_rad, state.joint_velocity_radps
+        q = self._port.model_positions(state.joint_position_rad)
+        qd = self._port.model_velocities(state.joint_velocity_radps)
         known = [(qa, da, q[name], qd.get(name, 0.0)) for name, qa, da in self._scalar if name in q]
         if known:
             qa, da, values, rates = zip(*known, strict=True)
@@ -290,7 +296,8 @@ class StandingController:
     def step(self, state: RobotState, t: float) -> dict[str, float]:
         """Motor-side torques [N·m] by actuator name."""
         g = self.gains
-        q, qd = state.joint_position_rad, state.joint_velocity_radps
+        q = self._port.model_positions(state.joint_position_rad)
+        qd = self._port.model_velocities(state.joint_velocity_radps)
         droll, dpitch, roll_rate, pitch_rate = self._attitude(state) - self._attitude0
         raw = self._balance_error(state) - self._reference
         if self._balance is None:
@@ -315,5 +322,5 @@ class StandingController:
                 tau -= law.sign * (g.kp_roll_Nm_per_rad * droll + g.kd_roll_Nms_per_rad * roll_rate)
             elif law.kind == "hip-roll":
                 tau += law.sign * (g.kp_lateral_Nm_per_m * by + g.kd_lateral_Nms_per_m * bvy)
-            torques[law.name] = tau / law.gear
+            torques[law.name] = self._port.robot_torque_of(law.name, tau / law.gear)
         return torques

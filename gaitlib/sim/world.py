@@ -14,6 +14,14 @@ Every surface is a box whose top face is the walking surface:
 
 Below everything a floor catches what falls into a gap (1 m under the lowest surface).
 
+The robot's file may come with its own world (cassie-mujoco-sim's floor plane and boxes): every
+geom and body of the world body that is not the robot is removed first, since the scenario
+defines the ground. The joints and geoms added here state every attribute the simulation
+depends on (:func:`_world_joint`, :func:`_world_geom`), so none is inherited from the file's
+``<default>`` (Agility's sets ``<joint limited="true"/>`` and ``<geom contype="0"
+conaffinity="0" condim="1"/>``); no added element carries an angle, so the file's compiler
+angle unit (degrees in Agility's files) does not matter to them.
+
 The scenario's model errors (:class:`~gaitlib.sim.scenario.ModelScaling`) are applied to the
 robot's spec before any surface is added (:func:`scale_robot`), so they touch the robot only.
 """
@@ -27,6 +35,7 @@ import mujoco
 import numpy as np
 
 from gaitlib.sim.errors import SimulationError
+from gaitlib.sim.mjcf import CONTACT_SOLREF
 from gaitlib.sim.model import MujocoCassie
 from gaitlib.sim.names import (
     GEOM_GROUP_GROUND,
@@ -41,6 +50,9 @@ BOX_THICKNESS_M = 0.2
 KINEMATIC_ARMATURE = 1e6  # [kg] or [kg·m²]: makes a driven joint insensitive to contact forces
 FLOOR_DEPTH_M = 1.0
 FLOOR_GEOM = "gaitlib-floor"
+# MuJoCo's own defaults, stated so that a file's <default> cannot change the world.
+_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
+_FRICTION = (1.0, 0.005, 0.0001)
 _RGBA = {
     "ground": (0.6, 0.6, 0.55, 1),
     "treadmill": (0.25, 0.25, 0.3, 1),
@@ -71,11 +83,13 @@ class World:
         spec = cassie.spec()
         for key in list(spec.keys):  # keyframes no longer fit once the world adds joints
             spec.delete(key)
+        _remove_the_files_world(spec)
         scale_robot(spec, scenario.model)  # the spec holds the robot alone here
         spec.worldbody.add_light(pos=[0, -2, 4], dir=[0, 0.45, -0.9], diffuse=[0.8] * 3)
         ground = [self._add_surface(spec, surface) for surface in scenario.surfaces]
         lowest = min(s.height_at(x, 0.0) for s in scenario.surfaces for x in s.extent_x(0.0))
-        floor = spec.worldbody.add_geom(
+        floor = _world_geom(
+            spec.worldbody,
             name=FLOOR_GEOM,
             type=mujoco.mjtGeom.mjGEOM_PLANE,
             size=[0, 0, 1],
@@ -130,8 +144,14 @@ class World:
             pos = np.array([surface.pivot_x_m, 0.0, surface.height_m]) + R @ local
             quat = np.zeros(4)
             mujoco.mju_mat2Quat(quat, R.ravel())
-            geom = spec.worldbody.add_geom(
-                name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=size, pos=pos, quat=quat, rgba=rgba
+            geom = _world_geom(
+                spec.worldbody,
+                name=name,
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=size,
+                pos=pos,
+                quat=quat,
+                rgba=rgba,
             )
         else:
             frame = spec.worldbody.add_body(
@@ -139,13 +159,15 @@ class World:
                 pos=[surface.pivot_x_m, 0.0, surface.height_m],
                 gravcomp=1,
             )
-            frame.add_joint(
+            _world_joint(
+                frame,
                 name=f"{surface.name}-incline",
                 type=mujoco.mjtJoint.mjJNT_HINGE,
                 axis=[0, -1, 0],
                 armature=KINEMATIC_ARMATURE,
             )
-            frame.add_geom(
+            _world_geom(
+                frame,
                 type=mujoco.mjtGeom.mjGEOM_SPHERE,
                 size=[0.01],
                 contype=0,
@@ -154,13 +176,15 @@ class World:
                 group=4,
             )
             belt = frame.add_body(name=f"{surface.name}-belt", gravcomp=1)
-            belt.add_joint(
+            _world_joint(
+                belt,
                 name=f"{surface.name}-belt",
                 type=mujoco.mjtJoint.mjJNT_SLIDE,
                 axis=[1, 0, 0],
                 armature=KINEMATIC_ARMATURE,
             )
-            geom = belt.add_geom(
+            geom = _world_geom(
+                belt,
                 name=name,
                 type=mujoco.mjtGeom.mjGEOM_BOX,
                 size=size,
@@ -207,6 +231,58 @@ class World:
         surface = self.scenario.nearest_surface(x, t)
         low, high = surface.extent_x(t)
         return surface.height_at(min(max(x, low), high), t), surface
+
+
+def _world_joint(body, **attributes):
+    """A joint of the world with every attribute stated (unlimited, no spring, no damping)."""
+    explicit = {
+        "limited": mujoco.mjtLimited.mjLIMITED_FALSE,
+        "actfrclimited": mujoco.mjtLimited.mjLIMITED_FALSE,
+        "stiffness": [0.0, 0.0, 0.0],
+        "damping": [0.0, 0.0, 0.0],
+        "frictionloss": 0.0,
+        "ref": 0.0,
+        "springref": 0.0,
+        "margin": 0.0,
+        "group": 0,
+    }
+    return _with(body.add_joint(**attributes), explicit, attributes)
+
+
+def _world_geom(body, **attributes):
+    """A geom of the world with every contact attribute stated (gaitlib's contact stiffness,
+    MuJoCo's other defaults): it collides as :meth:`World._collide` says, whatever the file."""
+    explicit = {
+        "contype": 0,
+        "conaffinity": 0,
+        "condim": 3,
+        "group": GEOM_GROUP_GROUND,
+        "priority": 0,
+        "friction": list(_FRICTION),
+        "solref": list(CONTACT_SOLREF),
+        "solimp": list(_SOLIMP),
+        "margin": 0.0,
+        "gap": 0.0,
+        "material": "",
+    }
+    return _with(body.add_geom(**attributes), explicit, attributes)
+
+
+def _with(element, explicit: dict, given: dict):
+    """``element`` with every ``explicit`` attribute not ``given`` set."""
+    for key, value in explicit.items():
+        if key not in given:
+            setattr(element, key, value)
+    return element
+
+
+def _remove_the_files_world(spec: mujoco.MjSpec) -> None:
+    """Delete the world body's own geoms and every body that is not the robot."""
+    for geom in list(spec.worldbody.geoms):
+        spec.delete(geom)
+    for body in list(spec.worldbody.bodies):
+        if body.name != PELVIS_BODY:
+            spec.delete(body)
 
 
 def scale_robot(spec: mujoco.MjSpec, scaling: ModelScaling) -> None:
