@@ -17,9 +17,10 @@ all in the sagittal plane (about the pelvis y axis):
 The state arrives in Agility's conventions and the torques leave in them; a
 :class:`~gaitlib.sim.robot_io.ModelPort` maps both to and from the model's own coordinates,
 in which the PD laws are written. Kinematics come from the robot's own MuJoCo model (joint
-positions and velocities from the state; the rod joints stay at the standing pose, which moves the CoM by well under 1 mm). The
-toe motor is assumed to move the foot 1:1 (true for gaitlib's model, whose crank/rod/foot
-linkage is a parallelogram, and for Agility's, whose toe motor drives the foot joint).
+positions and velocities from the state; the rod joints stay at the standing pose, which
+moves the CoM by well under 1 mm). The toe motor is assumed to move the foot 1:1 (true for
+gaitlib's model, whose crank/rod/foot linkage is a parallelogram, and for Agility's, whose
+toe motor drives the foot joint).
 """
 
 from __future__ import annotations
