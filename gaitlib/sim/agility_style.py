@@ -53,9 +53,7 @@ def _map_keyframe(root: ET.Element, qpos: np.ndarray, conventions: RobotConventi
         kind = joint.get("type", "hinge")
         name = joint.get("name")
         if kind == "ball":
-            if name and any(b.name == name for b in conventions.balls):
-                out[adr : adr + 4] = conventions.ball_to_robot(name, qpos[adr : adr + 4])
-            adr += 4
+            adr += 4  # balls keep gaitlib's zero
             continue
         if name and name in conventions.joint_names:
             out[adr] = conventions.joint(name).to_robot(float(qpos[adr]))
