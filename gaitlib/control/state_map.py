@@ -32,7 +32,7 @@ from gaitlib.control.interface import RobotState
 from gaitlib.model.cassie import CassieModel
 from gaitlib.robot.conventions import RobotConventions, agility_conventions
 
-__all__ = ["InRobotConventions", "StateMap", "quaternion_wxyz_to_matrix"]
+__all__ = ["InRobotConventions", "StateMap", "in_robot_conventions", "quaternion_wxyz_to_matrix"]
 
 _QUATERNION_NORM_TOLERANCE = 0.1
 
@@ -157,6 +157,8 @@ class InRobotConventions:
         controller: A controller with a ``state_map`` (:class:`StateMap`) attribute.
     """
 
+    torques_in_robot_conventions = True
+
     def __init__(self, controller) -> None:
         self.controller = controller
         self.state_map: StateMap = controller.state_map
@@ -182,3 +184,14 @@ class InRobotConventions:
 
     def __getattr__(self, name: str):
         return getattr(self.controller, name)
+
+
+def in_robot_conventions(controller):
+    """``controller``, wrapped in :class:`InRobotConventions` if it maps states with a
+    :class:`StateMap` but does not say ``torques_in_robot_conventions = True`` (the walking
+    controller today); any other controller is returned as it is."""
+    if isinstance(getattr(controller, "state_map", None), StateMap) and not getattr(
+        controller, "torques_in_robot_conventions", False
+    ):
+        return InRobotConventions(controller)
+    return controller

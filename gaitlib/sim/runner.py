@@ -29,6 +29,7 @@ import mujoco
 import numpy as np
 
 from gaitlib.control.interface import Controller
+from gaitlib.control.state_map import in_robot_conventions
 from gaitlib.sim.errors import SimulationError
 from gaitlib.sim.model import MujocoCassie, load_mujoco_model
 from gaitlib.sim.names import FOOT_BODIES, SIDES, TOE_MOTORS
@@ -57,12 +58,11 @@ def _standing(cassie: MujocoCassie, library: Path | None) -> Controller:
 
 
 def _walking(cassie: MujocoCassie, library: Path | None) -> Controller:
-    from gaitlib.control.state_map import InRobotConventions
     from gaitlib.control.walking import WalkingController
 
     if library is None:
         raise SimulationError("controller 'walking' needs a gait library; pass --library FILE")
-    return InRobotConventions(WalkingController(library))  # its torques in Agility's signs
+    return WalkingController(library)
 
 
 CONTROLLERS: dict[str, Callable[[MujocoCassie, Path | None], Controller]] = {
@@ -214,6 +214,7 @@ def run_scenario(
     world.place_robot(cassie.standing_qpos)
     rng = np.random.default_rng(seed)
     sensors = RobotIO(world, cassie, scenario.noise, rng)  # Agility's conventions
+    controller = in_robot_conventions(controller)  # design-signed torques → Agility's
     contacts = _Contacts(world)
     actuators = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i): i for i in range(m.nu)}
     gear = m.actuator_gear[:, 0].copy()
