@@ -9,11 +9,11 @@ handling and the timing be tested without an optimized library.
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
 from gaitlib.alip import SyntheticGaitSpec, synthetic_gait
 from gaitlib.control.interface import RobotState
 from gaitlib.control.output_dynamics import OUTPUT_NAMES, OutputDynamics
+from gaitlib.control.state_map import StateMap
 from gaitlib.library import DomainRecord, GaitRecord, ModelInfo, SolverStats
 from gaitlib.model.cassie import standing_configuration
 
@@ -90,20 +90,5 @@ def single_gait(pair):
 
 
 def robot_state(robot, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> RobotState:
-    """The RobotState a simulator would report for design state (q, v)."""
-    R = pin.Quaternion(q[6], q[3], q[4], q[5]).normalized().matrix()
-    joints = dict(zip(robot.joint_names, q[7:].tolist(), strict=True))
-    rates = dict(zip(robot.joint_names, v[6:].tolist(), strict=True))
-    for side in ("left", "right"):  # joints the design model does not have
-        for extra in ("heel-spring", "foot-crank", "plantar-rod"):
-            joints[f"{side}-{extra}"] = 0.0
-            rates[f"{side}-{extra}"] = 0.0
-    return RobotState(
-        time_s=t,
-        joint_position_rad=joints,
-        joint_velocity_radps=rates,
-        pelvis_position_in_world_m=q[0:3].copy(),
-        pelvis_quaternion_in_world=np.array([q[6], q[3], q[4], q[5]]),
-        pelvis_linear_velocity_in_world_mps=R @ v[0:3],
-        pelvis_angular_velocity_in_pelvis_radps=v[3:6].copy(),
-    )
+    """The RobotState a robot would report (Agility's conventions) for design state (q, v)."""
+    return StateMap(robot).robot_state(q, v, t)

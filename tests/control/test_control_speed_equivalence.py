@@ -12,6 +12,7 @@ perturbations of the standing pose and the samples of the shipped library's gait
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -350,19 +351,11 @@ def test_solve_inputs_equals_the_plain_least_squares_reference(robot, cases, dam
 
 # --- state map ----------------------------------------------------------------------------------
 def _robot_state(robot, q: np.ndarray, v: np.ndarray, rng) -> RobotState:
-    """A RobotState of (q, v) with a slightly non-unit quaternion (as a simulator reports)."""
-    R = pin.Quaternion(q[6], q[3], q[4], q[5]).normalized().matrix()
-    wxyz = np.array([q[6], q[3], q[4], q[5]]) * (1.0 + rng.uniform(-0.01, 0.01))
-    names = robot.joint_names
-    return RobotState(
-        time_s=0.0,
-        joint_position_rad={n: float(x) for n, x in zip(names, q[7:], strict=True)},
-        joint_velocity_radps={n: float(x) for n, x in zip(names, v[6:], strict=True)},
-        pelvis_position_in_world_m=q[:3].copy(),
-        pelvis_quaternion_in_world=wxyz,
-        pelvis_linear_velocity_in_world_mps=R @ v[:3],
-        pelvis_angular_velocity_in_pelvis_radps=v[3:6].copy(),
-    )
+    """The RobotState of (q, v) in Agility's conventions with a slightly non-unit quaternion
+    (as a simulator reports)."""
+    state = StateMap(robot).robot_state(q, v, 0.0)
+    wxyz = np.asarray(state.pelvis_quaternion_in_world) * (1.0 + rng.uniform(-0.01, 0.01))
+    return dataclasses.replace(state, pelvis_quaternion_in_world=wxyz)
 
 
 def test_design_state_equals_the_definition(robot, cases):
