@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import operator
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -32,7 +33,7 @@ from gaitlib.control.interface import RobotState
 from gaitlib.model.cassie import CassieModel
 from gaitlib.robot.conventions import RobotConventions, agility_conventions
 
-__all__ = ["InRobotConventions", "StateMap", "in_robot_conventions", "quaternion_wxyz_to_matrix"]
+__all__ = ["StateMap", "quaternion_wxyz_to_matrix"]
 
 _QUATERNION_NORM_TOLERANCE = 0.1
 
@@ -127,6 +128,15 @@ class StateMap:
         values = self._torque_gain * np.asarray(design_motor_Nm, dtype=float)[self._robot_order]
         return dict(zip(self._robot_motors, values.tolist(), strict=True))
 
+    def design_torques(self, robot_motor_Nm: Mapping[str, float]) -> np.ndarray:
+        """Design motor-side torques (10,) in design actuator order and signs from the robot's
+        motor-side torques by actuator name (the inverse of :meth:`robot_torques`; missing
+        motors are 0)."""
+        values = np.array([float(robot_motor_Nm.get(n, 0.0)) for n in self._robot_motors])
+        design = np.zeros(len(self.actuator_names))
+        design[self._robot_order] = values / self._torque_gain
+        return design
+
     def robot_state(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> RobotState:
         """The :class:`RobotState` (robot's conventions) of a design state ``(q (21,), v (20,))``:
         the inverse of :meth:`design_state` (joints the design model lacks are left out)."""
@@ -144,54 +154,3 @@ class StateMap:
             pelvis_linear_velocity_in_world_mps=R @ v[0:3],
             pelvis_angular_velocity_in_pelvis_radps=v[3:6].copy(),
         )
-
-
-class InRobotConventions:
-    """A controller whose torques are in the design model's signs (design actuator order),
-    speaking the robot's conventions: its ``step`` torques go through
-    :meth:`StateMap.robot_torques`. :class:`~gaitlib.control.walking.WalkingController` needs
-    it until it calls ``robot_torques`` itself; its damping stop (a tick that counts an
-    ``invalid_state`` or ``tick_error`` fallback) already returns the robot's and is passed on.
-
-    Args:
-        controller: A controller with a ``state_map`` (:class:`StateMap`) attribute.
-    """
-
-    torques_in_robot_conventions = True
-
-    def __init__(self, controller) -> None:
-        self.controller = controller
-        self.state_map: StateMap = controller.state_map
-        self._names = self.state_map.actuator_names
-
-    def reset(self, state: RobotState) -> None:
-        self.controller.reset(state)
-
-    def set_command(self, forward_speed_mps: float) -> None:
-        self.controller.set_command(forward_speed_mps)
-
-    def step(self, state: RobotState, t: float) -> dict[str, float]:
-        before = self._stops()
-        torques = self.controller.step(state, t)
-        if self._stops() != before:  # the damping stop: already in the robot's conventions
-            return dict(torques)
-        design = np.array([torques.get(n, 0.0) for n in self._names])
-        return self.state_map.robot_torques(design)
-
-    def _stops(self) -> int:
-        fallbacks = getattr(getattr(self.controller, "status", None), "fallbacks", {})
-        return fallbacks.get("invalid_state", 0) + fallbacks.get("tick_error", 0)
-
-    def __getattr__(self, name: str):
-        return getattr(self.controller, name)
-
-
-def in_robot_conventions(controller):
-    """``controller``, wrapped in :class:`InRobotConventions` if it maps states with a
-    :class:`StateMap` but does not say ``torques_in_robot_conventions = True`` (the walking
-    controller today); any other controller is returned as it is."""
-    if isinstance(getattr(controller, "state_map", None), StateMap) and not getattr(
-        controller, "torques_in_robot_conventions", False
-    ):
-        return InRobotConventions(controller)
-    return controller

@@ -69,6 +69,9 @@ _X, _Y = Output.SWING_FOOT_X, Output.SWING_FOOT_Y
 class WalkingController:
     """Walks Cassie on the gaits of a library (implements the controller interface).
 
+    It speaks the robot's conventions (Agility's, ``docs/controller.md``, "The robot
+    interface"): states in, motor torques in the robot's actuator order and signs out.
+
     Args:
         library: A :class:`~gaitlib.library.GaitLibrary` or the path of a library file.
         robot: The design model (default: gaitlib's Cassie).
@@ -181,8 +184,7 @@ class WalkingController:
         except Exception as err:  # the tick must never raise
             st.count("tick_error", f"{type(err).__name__}: {err}")
             return self._damping(state)
-        motor = joint / self.gear_ratios
-        return dict(zip(self.robot.actuator_names, motor.tolist(), strict=True))
+        return self.state_map.robot_torques(joint / self.gear_ratios)
 
     # --- the tick ---------------------------------------------------------------------------
     def _tick(self, q: np.ndarray, v: np.ndarray, t: float) -> np.ndarray:
@@ -389,6 +391,6 @@ def _joint_axes_world(robot: CassieModel, joint: str) -> dict[Side, np.ndarray]:
 
 
 def joint_torques(controller: WalkingController, motor: Mapping[str, float]) -> np.ndarray:
-    """Joint-side torques (10,) [N·m] in design actuator order from motor-side torques."""
-    names = controller.robot.actuator_names
-    return np.array([motor[n] for n in names]) * controller.gear_ratios
+    """Design joint-side torques (10,) [N·m], design actuator order, from the robot's
+    motor-side torques by name (what :meth:`WalkingController.step` returns)."""
+    return controller.state_map.design_torques(motor) * controller.gear_ratios

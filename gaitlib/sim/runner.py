@@ -32,7 +32,6 @@ import mujoco
 import numpy as np
 
 from gaitlib.control.interface import Controller
-from gaitlib.control.state_map import in_robot_conventions
 from gaitlib.sim.criteria import Thresholds, evaluate
 from gaitlib.sim.errors import SimulationError
 from gaitlib.sim.model import MujocoCassie, load_mujoco_model
@@ -190,7 +189,6 @@ def run_scenario(
     world.place_robot(cassie.standing_qpos)
     rng = np.random.default_rng(seed)
     sensors = RobotIO(world, cassie, scenario.noise, rng)  # Agility's conventions
-    controller = in_robot_conventions(controller)  # design-signed torques → Agility's
     actuators = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i): i for i in range(m.nu)}
     low = np.where(m.actuator_ctrllimited, m.actuator_ctrlrange[:, 0], -np.inf)
     high = np.where(m.actuator_ctrllimited, m.actuator_ctrlrange[:, 1], np.inf)

@@ -22,7 +22,7 @@ from synthetic_gaits import robot_state, single_gait, standing_gait, standing_q
 from gaitlib.control.gaits import REQUIRED_EXTRAS, LibraryRefusedError
 from gaitlib.control.interface import RobotState
 from gaitlib.control.output_dynamics import OutputDynamics
-from gaitlib.control.walking import WalkingController
+from gaitlib.control.walking import WalkingController, joint_torques
 from gaitlib.library import write_library
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -241,6 +241,6 @@ def test_on_the_gait_state_the_tick_returns_the_gait_torques(robot):
     first = robot_state(robot, np.array(domain.q[0]), np.array(domain.v[0]))
     controller.reset(first)
     torques = controller.step(robot_state(robot, q, v, t), t)
-    joint = np.array([torques[n] for n in robot.actuator_names]) * controller.gear_ratios
+    joint = joint_torques(controller, torques)
     assert np.abs(controller.status.output_error).max() < 0.05
     np.testing.assert_allclose(joint, domain.tau[k], atol=0.05 * np.abs(domain.tau).max() + 2.0)

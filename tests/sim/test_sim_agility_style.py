@@ -10,7 +10,6 @@ import mujoco
 import numpy as np
 import pytest
 
-from gaitlib.control.state_map import InRobotConventions
 from gaitlib.control.walking import WalkingController
 from gaitlib.robot.conventions import PelvisJoint, agility_conventions
 from gaitlib.sim.agility_style import write_agility_style_mjcf
@@ -201,7 +200,7 @@ def test_ci_walk_on_the_agility_convention_model(menagerie_style, walking_librar
             "surfaces": [{"name": "g", "kind": "ground", "start_x_m": -2.0, "length_m": 20.0}],
         }
     )
-    controller = InRobotConventions(WalkingController(walking_library_path))
+    controller = WalkingController(walking_library_path)
     metrics = run_scenario(scenario, controller, tmp_path, cassie=menagerie_style, plots=False)
     assert not metrics["fell"], metrics["fall_reason"]
     assert metrics["distance_rel_surface_m"]["g"] > 0.8
