@@ -207,7 +207,11 @@ def _in_triangle(scaled: np.ndarray, x: np.ndarray) -> _Located | None:
         triangulation = Delaunay(scaled)
     except QhullError:
         return None
-    simplex = int(triangulation.find_simplex(x[np.newaxis, :], tol=_TOLERANCE)[0])
+    # The plain directed walk first (~0.3 ms); with a tolerance SciPy searches every simplex
+    # (~0.3 s for a 21-gait library), so only a point just outside the hull pays for it.
+    simplex = int(triangulation.find_simplex(x[np.newaxis, :])[0])
+    if simplex < 0:
+        simplex = int(triangulation.find_simplex(x[np.newaxis, :], tol=_TOLERANCE)[0])
     if simplex < 0:
         return None
     transform = triangulation.transform[simplex]
