@@ -87,6 +87,9 @@ class OutputState:
         stance_pitch_rate_radps: Stance contact frame's angular rate about its y axis [rad/s].
         swing_heading_rad: Heading (yaw of the horizontal part of the x axis) of the swing
             contact frame in the world [rad].
+        com_velocity_world_mps: CoM velocity in the world (3,) [m/s] (the ALIP state's).
+        angular_momentum_about_com: Angular momentum about the CoM, world axes (3,)
+            [kg·m²/s].
     """
 
     y: np.ndarray
@@ -107,6 +110,8 @@ class OutputState:
     com_world_m: np.ndarray
     stance_pitch_rate_radps: float = 0.0
     swing_heading_rad: float = 0.0
+    com_velocity_world_mps: np.ndarray | None = None
+    angular_momentum_about_com: np.ndarray | None = None
 
     @cached_property
     def joint_map(self) -> np.ndarray:
@@ -342,6 +347,7 @@ class OutputDynamics:
         ddxz = a0 * x1 - a1 * x0 + w0 * wx1 - w1 * wx0
         drift[19] = (ddxz + math.sin(swing_pitch) * float(dy[8]) ** 2) / c_sw
         drift_y = drift[_OUTPUTS]
+        momentum = pin.computeCentroidalMomentum(model, data, q, v)  # the ALIP state's
 
         common = {
             "y": y,
@@ -360,6 +366,8 @@ class OutputDynamics:
             "com_world_m": com,
             "stance_pitch_rate_radps": float(Js_local[4] @ v),
             "swing_heading_rad": math.atan2(x1, x0),
+            "com_velocity_world_mps": momentum.linear / self.robot.total_mass,
+            "angular_momentum_about_com": momentum.angular.copy(),
         }
         if not dynamics:
             return OutputState(A=None, b=None, **common)

@@ -1,0 +1,347 @@
+"""The output dynamics compiled: C code of :mod:`gaitlib.model.kernels`, built once and cached.
+
+:func:`make_output_dynamics` is what the controller calls. The compiled path generates C code
+for the kernels with CasADi, compiles it with the system C compiler (``$CC``, else ``cc``) into
+one shared library, and caches it in :func:`cache_dir` under a key of everything the code
+depends on (model file, armature, frames, actuators, the kernels' source, CasADi's version,
+the compiler flags). With a warm cache neither CasADi nor the compiler runs: the library is
+checked against its manifest's digest and loaded with :mod:`ctypes`; each call passes
+preallocated NumPy buffers to the generated C function. Entries are written atomically (temp
+file + rename, the manifest last), so a concurrent process sees a whole entry or none; a
+corrupted entry fails its digest and is rebuilt. Measurements behind the choices:
+``docs/decisions/0101-compiled-tick.md``.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import importlib.metadata
+import importlib.util
+import json
+import math
+import os
+import shutil
+import subprocess
+import tempfile
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from gaitlib.control.output_dynamics import OutputDynamics, OutputState, StanceJointMap
+from gaitlib.errors import GaitlibError
+from gaitlib.model.cassie import CassieModel
+from gaitlib.side import SIDES, Side
+
+__all__ = [
+    "CompiledOutputDynamics",
+    "KernelBuildError",
+    "cache_dir",
+    "find_compiler",
+    "make_output_dynamics",
+]
+
+OPT_LEVEL = "-O1"  # 0101: −O1 is 3× faster than −O0 at run time; −O2 doubles the compile only
+_KERNEL_SOURCES = ("gaitlib.model.kernels", "gaitlib.model.symbolic")
+_P = ctypes.POINTER(ctypes.c_double)
+
+
+class KernelBuildError(GaitlibError):
+    """The compiled kernels cannot be built or loaded.
+
+    Attributes:
+        reason: What failed, and how to fix it.
+        compiler: The compiler command tried (``None`` if none was found).
+        path: The file concerned, if any.
+    """
+
+    def __init__(self, reason: str, compiler: str | None = None, path: Path | None = None):
+        self.reason, self.compiler, self.path = reason, compiler, path
+        super().__init__(f"compiled output dynamics unavailable: {reason}")
+
+
+def cache_dir() -> Path:
+    """``$GAITLIB_CACHE_DIR``, else ``$XDG_CACHE_HOME/gaitlib``, else ``~/.cache/gaitlib``."""
+    if os.environ.get("GAITLIB_CACHE_DIR"):
+        return Path(os.environ["GAITLIB_CACHE_DIR"])
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "gaitlib"
+
+
+def find_compiler() -> str | None:
+    """Path of the C compiler (``$CC``, else ``cc``), or ``None`` if there is none."""
+    return shutil.which(os.environ.get("CC") or "cc")
+
+
+def _toe_columns(robot: CassieModel) -> dict[Side, int]:
+    """Actuator column of each stance toe (the input fixed in the torque solve)."""
+    return {s: list(robot.actuator_names).index(s.joint("foot")) for s in SIDES}
+
+
+def kernel_key(robot: CassieModel, opt_level: str = OPT_LEVEL) -> str:
+    """Hash of everything the compiled kernels depend on (without importing CasADi)."""
+    desc = robot.description
+    sources = []
+    for module in _KERNEL_SOURCES:
+        sources.append(hashlib.sha256(Path(importlib.util.find_spec(module).origin).read_bytes()))
+    key = {
+        "urdf_sha256": robot.urdf_sha256,
+        "armature": [float(a) for a in robot.armature],
+        "contacts": [[c.side, c.frame, c.toe_frame, c.heel_frame] for c in desc.contacts],
+        "closures": [[c.frame_a, c.frame_b] for c in desc.closures],
+        "actuators": list(robot.actuator_names),
+        "sources": [s.hexdigest() for s in sources],
+        "casadi": importlib.metadata.version("casadi"),
+        "flags": [opt_level, "-shared", "-fPIC"],
+    }
+    return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:24]
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _cached_library(folder: Path, key: str) -> tuple[Path, list] | None:
+    """The cached library of ``key`` and its output layout if its manifest and digest agree."""
+    manifest = folder / f"kernels-{key}.json"
+    try:
+        entry = json.loads(manifest.read_text())
+        library = folder / entry["library"]
+        if _digest(library) == entry["sha256"]:
+            return library, [(name, tuple(shape)) for name, shape in entry["fields"]]
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    return None
+
+
+def build_library(
+    robot: CassieModel, folder: Path, key: str, opt_level: str = OPT_LEVEL
+) -> tuple[Path, list]:
+    """Generate, compile and cache the kernels' shared library; returns it and its layout.
+
+    Raises:
+        KernelBuildError: no compiler, or it failed (its output is in the message).
+    """
+    compiler = find_compiler()
+    if compiler is None:
+        raise KernelBuildError(
+            f"no C compiler ({os.environ.get('CC') or 'cc'!r} not found); install one "
+            "(e.g. apt-get install gcc) or set CC",
+            compiler=os.environ.get("CC") or "cc",
+        )
+    import casadi as ca
+
+    from gaitlib.model.kernels import OUTPUT_FIELDS, ControllerKernels
+
+    kernels = ControllerKernels(robot)
+    functions = [kernels.output_dynamics(s) for s in SIDES]
+    functions += [kernels.solve_inputs(k) for k in _toe_columns(robot).values()]
+    folder.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix=f"build-{key}-", dir=folder))
+    try:
+        jobs = []
+        for function in functions:  # one file each, compiled in parallel
+            name = function.name()
+            generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+            generator.add(function)
+            generator.generate(f"{work}/")
+            command = [compiler, opt_level, "-fPIC", "-c", f"{name}.c", "-o", f"{name}.o"]
+            jobs.append(subprocess.Popen(command, cwd=work, stderr=subprocess.PIPE, text=True))
+        objects = [f"{f.name()}.o" for f in functions]
+        for job in jobs:
+            _, err = job.communicate()
+            if job.returncode != 0:
+                raise KernelBuildError(f"{' '.join(job.args)} failed: {err[-2000:]}", compiler)
+        link = [compiler, "-shared", "-o", "kernels.so", *objects, "-lm"]
+        done = subprocess.run(link, cwd=work, stderr=subprocess.PIPE, text=True, check=False)
+        if done.returncode != 0:
+            raise KernelBuildError(f"{' '.join(link)} failed: {done.stderr[-2000:]}", compiler)
+        digest = _digest(work / "kernels.so")
+        library = folder / f"kernels-{key}-{digest[:16]}.so"
+        os.replace(work / "kernels.so", library)
+        manifest = work / "manifest.json"
+        entry = {"library": library.name, "sha256": digest, "fields": OUTPUT_FIELDS}
+        manifest.write_text(json.dumps(entry))
+        os.replace(manifest, folder / f"kernels-{key}.json")  # the entry exists from here on
+    except OSError as err:
+        raise KernelBuildError(f"{err}", compiler, folder) from err
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return library, list(OUTPUT_FIELDS)
+
+
+class _Kernel:
+    """One generated C function called through ctypes with preallocated buffers.
+
+    Args:
+        library: The loaded shared library.
+        name: The function's name.
+        inputs: Sizes of its inputs; outputs: sizes of its outputs (doubles).
+    """
+
+    def __init__(self, library: ctypes.CDLL, name: str, inputs: list[int], outputs: list[int]):
+        function, work = getattr(library, name), getattr(library, f"{name}_work")
+        sizes = [ctypes.c_longlong() for _ in range(4)]
+        work(*(ctypes.byref(s) for s in sizes))
+        n_arg, n_res, n_iw, n_w = (int(s.value) for s in sizes)
+        self.inputs = [np.zeros(n) for n in inputs]
+        self.offsets = np.concatenate([[0], np.cumsum(outputs)]).astype(int)
+        self.output = np.zeros(int(self.offsets[-1]))
+        self._iw = np.zeros(max(n_iw, 1), dtype=np.int64)
+        self._w = np.zeros(max(n_w, 1))
+        args = [x.ctypes.data_as(_P) for x in self.inputs] + [None] * (n_arg - len(inputs))
+        base = self.output.ctypes.data
+        res = [ctypes.cast(base + 8 * int(o), _P) for o in self.offsets[:-1]]
+        res += [None] * (n_res - len(res))
+        self._args, self._res = (_P * n_arg)(*args), (_P * n_res)(*res)
+        function.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
+        function.restype = ctypes.c_int
+        self._call = function
+        self._pointers = (
+            ctypes.addressof(self._args),
+            ctypes.addressof(self._res),
+            self._iw.ctypes.data,
+            self._w.ctypes.data,
+            0,
+        )
+
+    def __call__(self) -> np.ndarray:
+        """Runs on the current :attr:`inputs`; returns a copy of the flat outputs."""
+        if self._call(*self._pointers) != 0:
+            raise KernelBuildError("a compiled kernel reported an error")
+        return self.output.copy()
+
+
+class CompiledOutputDynamics:
+    """:class:`OutputDynamics`' ``evaluate`` and ``solve_inputs`` from compiled kernels.
+
+    Build with :meth:`load` (or :func:`make_output_dynamics`). ``evaluate`` with
+    ``dynamics=False`` runs the same kernel and drops ``A`` and ``b``.
+
+    Args:
+        robot: The design model.
+        library: Path of the compiled kernels (from :func:`build_library`).
+        fields: ``(name, shape)`` of the output kernels' results, in order (column-major).
+    """
+
+    joint_corrections = staticmethod(OutputDynamics.joint_corrections)
+
+    def __init__(self, robot: CassieModel, library: Path, fields: list) -> None:
+        self.robot = robot
+        self.library_path = Path(library)
+        try:
+            lib = ctypes.CDLL(str(self.library_path))
+            sizes = [int(np.prod(shape)) for _, shape in fields]
+            self._evaluate = {
+                s: _Kernel(lib, f"output_dynamics_{s.value}", [robot.nq, robot.nv], sizes)
+                for s in SIDES
+            }
+            self._toe = _toe_columns(robot)
+            self._solve = {
+                k: _Kernel(lib, f"solve_inputs_{k}", [90, 9, 9, 1, 10, 1], [10])
+                for k in self._toe.values()
+            }
+        except (OSError, AttributeError) as err:
+            raise KernelBuildError(f"cannot load {library} ({err})", path=library) from err
+        act = np.asarray(robot.actuator_indices, dtype=int)
+        self._joint_maps = {
+            s: StanceJointMap(robot.nv, act, robot.index(s.joint("foot"))) for s in SIDES
+        }
+        self._layout = []  # (name, start, stop, shape) into a kernel's flat output
+        offsets = self._evaluate[Side.LEFT].offsets
+        for k, (name, shape) in enumerate(fields):
+            self._layout.append((name, int(offsets[k]), int(offsets[k + 1]), shape))
+
+    @classmethod
+    def load(
+        cls, robot: CassieModel, folder: Path | None = None, opt_level: str = OPT_LEVEL
+    ) -> CompiledOutputDynamics:
+        """From the cache (``folder``, default :func:`cache_dir`), building it on a miss."""
+        folder = Path(folder) if folder is not None else cache_dir()
+        key = kernel_key(robot, opt_level)
+        entry = _cached_library(folder, key)
+        if entry is None:
+            entry = build_library(robot, folder, key, opt_level)
+        return cls(robot, *entry)
+
+    def evaluate(
+        self, q: np.ndarray, v: np.ndarray, stance: Side | str, dynamics: bool = True
+    ) -> OutputState:
+        """As :meth:`OutputDynamics.evaluate`, plus the CoM velocity and angular momentum."""
+        side = Side.of(stance)
+        kernel = self._evaluate[side]
+        kernel.inputs[0][:] = q
+        kernel.inputs[1][:] = v
+        flat = kernel()
+        fields = {}
+        for name, start, stop, shape in self._layout:
+            if not shape:
+                fields[name] = float(flat[start])
+            elif len(shape) == 1:
+                fields[name] = flat[start:stop]
+            else:  # column-major: the transposed view of the row-major reshape
+                fields[name] = flat[start:stop].reshape(shape[1], shape[0]).T
+        if not dynamics:
+            fields["A"] = fields["b"] = None
+        joint_map = self._joint_maps[side]
+        return OutputState(
+            free_columns=joint_map.free_columns, joint_map_solver=joint_map, **fields
+        )
+
+    def solve_inputs(
+        self,
+        out: OutputState,
+        ydd_desired: np.ndarray,
+        fixed_index: int,
+        fixed_value: float,
+        reference: np.ndarray | None = None,
+        damping: float = 0.0,
+    ) -> np.ndarray:
+        """As :meth:`OutputDynamics.solve_inputs`; compiled for ``damping`` > 0 with a stance
+        toe fixed (the controller's case), else the NumPy solve."""
+        kernel = self._solve.get(fixed_index)
+        if kernel is None or damping <= 0.0:
+            return OutputDynamics.solve_inputs(
+                out, ydd_desired, fixed_index, fixed_value, reference, damping
+            )
+        A, b, ydd, fixed, ref, lam = kernel.inputs
+        A[:] = out.A.ravel(order="F")
+        b[:] = out.b
+        ydd[:] = ydd_desired
+        fixed[0] = fixed_value
+        if reference is None:
+            ref[:] = 0.0
+        else:
+            ref[:] = reference
+        lam[0] = damping
+        u = kernel()
+        if not math.isfinite(float(u.sum())):
+            raise np.linalg.LinAlgError("singular output dynamics: no torques give ÿ")
+        return u
+
+
+def make_output_dynamics(
+    robot: CassieModel, compiled: bool | None = None, folder: Path | None = None
+) -> OutputDynamics | CompiledOutputDynamics:
+    """The output dynamics for the controller: compiled if possible.
+
+    Args:
+        robot: The design model.
+        compiled: ``None``: compiled when a C compiler works, else the NumPy
+            :class:`OutputDynamics` with one warning; ``True``: compiled or raise; ``False``:
+            NumPy.
+        folder: Cache folder (default :func:`cache_dir`).
+
+    Raises:
+        KernelBuildError: ``compiled=True`` and the kernels cannot be built or loaded.
+    """
+    if compiled is False:
+        return OutputDynamics(robot)
+    try:
+        return CompiledOutputDynamics.load(robot, folder)
+    except KernelBuildError as err:
+        if compiled:
+            raise
+        warnings.warn(f"{err}; using the NumPy output dynamics", RuntimeWarning, stacklevel=2)
+        return OutputDynamics(robot)
