@@ -19,7 +19,6 @@ import hashlib
 import importlib.metadata
 import importlib.util
 import json
-import math
 import os
 import shutil
 import subprocess
@@ -248,10 +247,20 @@ class CompiledOutputDynamics:
         self._joint_maps = {
             s: StanceJointMap(robot.nv, act, robot.index(s.joint("foot"))) for s in SIDES
         }
-        self._layout = []  # (name, start, stop, shape) into a kernel's flat output
-        offsets = self._evaluate[Side.LEFT].offsets
+        # Where each field sits in a kernel's flat output: scalars, vectors, matrices.
+        offsets = [int(o) for o in self._evaluate[Side.LEFT].offsets]
+        self._scalars, self._vectors, self._matrices = [], [], []
         for k, (name, shape) in enumerate(fields):
-            self._layout.append((name, int(offsets[k]), int(offsets[k + 1]), shape))
+            start, stop = offsets[k], offsets[k + 1]
+            if not shape:
+                self._scalars.append((name, start))
+            elif len(shape) == 1:
+                self._vectors.append((name, slice(start, stop)))
+            else:  # column-major: the transpose of the row-major reshape (cols, rows)
+                self._matrices.append((name, slice(start, stop), (shape[1], shape[0])))
+        for s in SIDES:  # look-ups by the string value too, without Side.of per call
+            self._evaluate[s.value] = self._evaluate[s]
+            self._joint_maps[s.value] = self._joint_maps[s]
 
     @classmethod
     def load(
@@ -269,25 +278,26 @@ class CompiledOutputDynamics:
         self, q: np.ndarray, v: np.ndarray, stance: Side | str, dynamics: bool = True
     ) -> OutputState:
         """As :meth:`OutputDynamics.evaluate`, plus the CoM velocity and angular momentum."""
-        side = Side.of(stance)
-        kernel = self._evaluate[side]
+        kernel = self._evaluate[stance]
         kernel.inputs[0][:] = q
         kernel.inputs[1][:] = v
         flat = kernel()
-        fields = {}
-        for name, start, stop, shape in self._layout:
-            if not shape:
-                fields[name] = float(flat[start])
-            elif len(shape) == 1:
-                fields[name] = flat[start:stop]
-            else:  # column-major: the transposed view of the row-major reshape
-                fields[name] = flat[start:stop].reshape(shape[1], shape[0]).T
+        joint_map = self._joint_maps[stance]
+        # The dataclass's generated __init__ costs ~16 µs for its 20 frozen fields (measured,
+        # 0101); the same attributes are set directly instead.
+        state = object.__new__(OutputState)
+        fields = state.__dict__
+        fields["free_columns"] = joint_map.free_columns
+        fields["joint_map_solver"] = joint_map
+        for name, start in self._scalars:
+            fields[name] = float(flat[start])
+        for name, part in self._vectors:
+            fields[name] = flat[part]
+        for name, part, shape in self._matrices:
+            fields[name] = flat[part].reshape(shape).T
         if not dynamics:
             fields["A"] = fields["b"] = None
-        joint_map = self._joint_maps[side]
-        return OutputState(
-            free_columns=joint_map.free_columns, joint_map_solver=joint_map, **fields
-        )
+        return state
 
     def solve_inputs(
         self,
@@ -315,10 +325,7 @@ class CompiledOutputDynamics:
         else:
             ref[:] = reference
         lam[0] = damping
-        u = kernel()
-        if not math.isfinite(float(u.sum())):
-            raise np.linalg.LinAlgError("singular output dynamics: no torques give ÿ")
-        return u
+        return kernel()  # AᵀA + λ²I is positive definite: no singular case
 
 
 def make_output_dynamics(

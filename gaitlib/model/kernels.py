@@ -28,10 +28,7 @@ from gaitlib.model.outputs import N_OUTPUTS
 from gaitlib.model.symbolic import SymbolicModel
 from gaitlib.side import SIDES, Side
 
-__all__ = ["KERNEL_VERSION", "OUTPUT_FIELDS", "ControllerKernels"]
-
-KERNEL_VERSION = 1
-"""Bumped whenever a kernel's definition changes (part of the compiled cache key)."""
+__all__ = ["OUTPUT_FIELDS", "ControllerKernels"]
 
 # Outputs of ``output_dynamics_<side>`` in order: (name, shape). Matrices are column-major
 # (CasADi's layout); the loader reshapes them with order="F".
@@ -146,19 +143,6 @@ class ControllerKernels:
         self.closure_frames = [(c.frame_a, c.frame_b) for c in desc.closures]
         self.actuator_indices = np.asarray(robot.actuator_indices, dtype=int)
         self.nq, self.nv = model.nq, model.nv
-
-    def fingerprint(self) -> dict[str, object]:
-        """What the kernels depend on: model file, armature, frames, version (a cache key)."""
-        return {
-            "urdf_sha256": self.robot.urdf_sha256,
-            "armature": [float(a) for a in self.robot.armature],
-            "contacts": {s.value: [self.contact_frames[s], *self.sole_frames[s]] for s in SIDES},
-            "closures": self.closure_frames,
-            "actuators": [int(i) for i in self.actuator_indices],
-            "kernel_version": KERNEL_VERSION,
-            "factorization": self.factorization,
-            "casadi": ca.__version__,
-        }
 
     # --- state conversion --------------------------------------------------------------------
     @staticmethod
@@ -303,7 +287,7 @@ class ControllerKernels:
         dy = W_e[11:20, :] @ v_e
 
         # Constrained dynamics in the Euler layout (see output_dynamics.py's docstring).
-        M = sym.mass_matrix(q_e)
+        M = self._mass_matrix(forward)
         h = sym.bias(q_e, v_e)
         Jc, Jy = W_e[1:10, :], W_e[11:20, :]
         B = np.zeros((n, len(self.actuator_indices)))
@@ -312,24 +296,12 @@ class ControllerKernels:
         X = self._solve_mass(M, rhs)
         XJ, Xu = X[:, 0:9], X[:, 9:]
         Rc = Jc @ Xu + ca.horzcat(ca.SX.zeros(9, B.shape[1]), drift_e[1:10])
-        Z = _spd_solve(Jc @ XJ, Rc)
+        K, R_sym = ca.SX.sym("K", 9, 9), ca.SX.sym("R", 9, Rc.shape[1])
+        Z = ca.Function("spd_solve", [K, R_sym], [_spd_solve(K, R_sym)])(Jc @ XJ, Rc)
         Ry = Jy @ Xu - (Jy @ XJ) @ Z
         A = Ry[:, 0:-1]
         b = Ry[:, -1] + drift_e[11:20]
 
-        # Back to Pinocchio velocity coordinates: rows J_e T, drifts + J_e Ṫ v.
-        q = ca.SX.sym("q", self.nq)
-        v = ca.SX.sym("v", self.nv)
-        q_ff, v_ff, R_base, E_inv, Tdot_v = self._euler_state(q, v)
-        euler = ca.Function("euler", [q_e, v_e], [W_e, drift_e, A, b])
-        W_e, drift_e, A, b = euler(q_ff, v_ff)
-        pelvis = ca.SX.zeros(N_OUTPUTS)
-        pelvis[0], pelvis[1] = -Tdot_v[5], -Tdot_v[4]
-        b = b + pelvis
-        T = ca.diagcat(R_base, E_inv, ca.SX.eye(n - N_BASE))
-        W = W_e @ T
-        drift = drift_e + W_e @ Tdot_v
-        drift[11:20] = drift[11:20] + pelvis
         # Sole low points: contact z + the lower of the toe and heel offsets.
         sole = []
         for s, (p, R) in ((side, (p_st, R_st)), (side.other, (p_sw, R_sw))):
@@ -340,9 +312,8 @@ class ControllerKernels:
             "dy": dy,
             "A": A,
             "b": b,
-            "J": W[11:20, :],
-            "drift": drift[11:20],
-            "stance_fixed_rows": W[0:11, :],
+            "J": W_e,  # all 20 rows, converted below
+            "drift": drift_e,
             "stance_point_velocity_world_mps": v_st,
             "stance_sole_low_m": sole[0],
             "swing_sole_low_m": sole[1],
@@ -355,14 +326,28 @@ class ControllerKernels:
             "com_velocity_world_mps": v_com,
             "angular_momentum_about_com": momentum,
         }
-        names = [name for name, _ in OUTPUT_FIELDS]
-        rest = [k for k in names if k not in ("A", "b", "J", "drift", "stance_fixed_rows")]
-        rest_values = ca.Function("rest", [q_e, v_e], [values[k] for k in rest])(q_ff, v_ff)
-        values.update(zip(rest, rest_values, strict=True))
-        values.update(A=A, b=b, J=W[11:20, :], drift=drift[11:20])
+        names = list(values)
+        inner = ca.Function("euler", [q_e, v_e], list(values.values()))
+
+        # Back to the free-flyer state: q_e(q), v_e = T v; rows J_e T, drifts + J_e Ṫ v.
+        q = ca.SX.sym("q", self.nq)
+        v = ca.SX.sym("v", self.nv)
+        q_ff, v_ff, R_base, E_inv, Tdot_v = self._euler_state(q, v)
+        values = dict(zip(names, inner(q_ff, v_ff), strict=True))
+        W_e, drift_e = values["J"], values["drift"]
+        pelvis = ca.SX.zeros(N_OUTPUTS)
+        pelvis[0], pelvis[1] = -Tdot_v[5], -Tdot_v[4]
+        T = ca.diagcat(R_base, E_inv, ca.SX.eye(n - N_BASE))
+        W = W_e @ T
+        drift = drift_e + W_e @ Tdot_v
+        values["b"] = values["b"] + pelvis
+        values["J"], values["drift"] = W[11:20, :], drift[11:20] + pelvis
         values["stance_fixed_rows"] = W[0:11, :]
-        outputs = ca.cse([ca.densify(ca.SX(values[name])) for name in names])
-        return ca.Function(f"output_dynamics_{side.value}", [q, v], outputs, ["q", "v"], names)
+        names = [name for name, _ in OUTPUT_FIELDS]
+        outputs = [ca.densify(ca.SX(values[name])) for name in names]
+        return ca.Function(
+            f"output_dynamics_{side.value}", [q, v], outputs, ["q", "v"], names, {"cse": True}
+        )
 
     def _offset(self, side: Side, frame: str) -> np.ndarray:
         """A sole point in ``side``'s contact frame (both frames on the foot body) [m]."""
@@ -398,15 +383,69 @@ class ControllerKernels:
             L = L + joint.mass * ca.cross(c_w - com, v_w - v_com)
         return com, v_com, a_com, L
 
+    def _mass_matrix(self, forward) -> ca.SX:
+        """``M(q)`` by the composite-rigid-body algorithm in world coordinates, armature added.
+
+        Spatial quantities about the world origin: a body's inertia is its mass ``m``, first
+        moment ``h = m c`` and rotational inertia ``I_O`` about the origin, and the composite
+        inertia of a subtree is their plain sum; ``M_ij = S_jᵀ (I_c,i S_i)`` for ``j`` an
+        ancestor of ``i``, with the motion subspace ``S = (axis, p × axis)`` (revolute) or
+        ``(0, axis)`` (prismatic) in world axes.
+        """
+        R_w, p_w, _, _ = forward
+        chain, n = self.symbolic.chain, self.nv
+        composite = []
+        for joint, R, p in zip(chain, R_w, p_w, strict=True):
+            if joint.mass == 0.0:
+                composite.append((0.0, ca.DM.zeros(3), ca.DM.zeros(3, 3)))
+                continue
+            c = p + R @ ca.DM(joint.com)
+            I_c = R @ ca.DM(joint.inertia) @ R.T
+            I_o = I_c + joint.mass * (ca.dot(c, c) * ca.DM.eye(3) - c @ c.T)
+            composite.append((joint.mass, joint.mass * c, I_o))
+        for i in reversed(range(n)):
+            k = chain[i].parent
+            if k >= 0:
+                m, h, I_o = composite[k]
+                composite[k] = (m + composite[i][0], h + composite[i][1], I_o + composite[i][2])
+        subspace = []
+        for joint, R, p in zip(chain, R_w, p_w, strict=True):
+            axis = R @ ca.DM(joint.axis)
+            if joint.revolute:
+                subspace.append((axis, ca.cross(p, axis)))
+            else:
+                subspace.append((ca.DM.zeros(3), axis))
+        M = ca.SX.zeros(n, n)
+        for i in range(n):
+            m, h, I_o = composite[i]
+            w, v = subspace[i]
+            # Force of the composite body moving with S_i: (angular about O, linear).
+            f_ang = I_o @ w + ca.cross(h, v)
+            f_lin = m * v - ca.cross(h, w)
+            j = i
+            while j >= 0:
+                wj, vj = subspace[j]
+                M[i, j] = M[j, i] = ca.dot(wj, f_ang) + ca.dot(vj, f_lin)
+                j = chain[j].parent
+            M[i, i] = M[i, i] + float(self.robot.armature[i])
+        return M
+
     def _solve_mass(self, M: ca.SX, rhs: ca.SX) -> ca.SX:
         if self.factorization == "qr":
             return ca.solve(M, rhs)
+        column = self._ltdl_function
+        return ca.horzcat(*(column(M, rhs[:, c]) for c in range(rhs.shape[1])))
+
+    @cached_property
+    def _ltdl_function(self) -> ca.Function:
+        """``M⁻¹ rhs`` by :func:`_ltdl`, built on plain symbols (scalar operations on long
+        expressions are slow in Python) and called on the expressions."""
+        n = self.nv
+        M = ca.SX.sym("M", n, n)
+        rhs = ca.SX.sym("rhs", n)
         L, D = _ltdl(M, self.parent)
-        columns = []
-        for c in range(rhs.shape[1]):
-            col = [rhs[i, c] for i in range(rhs.shape[0])]
-            columns.append(ca.vertcat(*_ltdl_solve(L, D, self.parent, col)))
-        return ca.horzcat(*columns)
+        x = ca.vertcat(*_ltdl_solve(L, D, self.parent, [rhs[i] for i in range(n)]))
+        return ca.Function("ltdl_solve", [M, rhs], [x])
 
     # --- the torque solve --------------------------------------------------------------------
     def solve_inputs(self, fixed_index: int) -> ca.Function:
