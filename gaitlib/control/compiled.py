@@ -92,7 +92,7 @@ def kernel_key(robot: CassieModel, opt_level: str = OPT_LEVEL) -> str:
         "actuators": list(robot.actuator_names),
         "sources": [s.hexdigest() for s in sources],
         "casadi": importlib.metadata.version("casadi"),
-        "flags": [opt_level, "-shared", "-fPIC"],
+        "flags": [*opt_level.split(), "-shared", "-fPIC"],
     }
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:24]
 
@@ -129,15 +129,22 @@ def build_library(
             "(e.g. apt-get install gcc) or set CC",
             compiler=os.environ.get("CC") or "cc",
         )
-    import casadi as ca
+    try:
+        import casadi as ca
 
-    from gaitlib.model.kernels import OUTPUT_FIELDS, ControllerKernels
-
+        from gaitlib.model.kernels import OUTPUT_FIELDS, ControllerKernels
+    except ImportError as err:
+        raise KernelBuildError(f"CasADi is not importable ({err})", compiler) from err
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        work = Path(tempfile.mkdtemp(prefix=f"build-{key}-", dir=folder))
+    except OSError as err:
+        raise KernelBuildError(
+            f"cannot write the cache folder ({err}); set GAITLIB_CACHE_DIR", compiler, folder
+        ) from err
     kernels = ControllerKernels(robot)
     functions = [kernels.output_dynamics(s) for s in SIDES]
     functions += [kernels.solve_inputs(k) for k in _toe_columns(robot).values()]
-    folder.mkdir(parents=True, exist_ok=True)
-    work = Path(tempfile.mkdtemp(prefix=f"build-{key}-", dir=folder))
     try:
         jobs = []
         for function in functions:  # one file each, compiled in parallel
@@ -145,11 +152,11 @@ def build_library(
             generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
             generator.add(function)
             generator.generate(f"{work}/")
-            command = [compiler, opt_level, "-fPIC", "-c", f"{name}.c", "-o", f"{name}.o"]
+            command = [compiler, *opt_level.split(), "-fPIC", "-c", f"{name}.c", "-o", f"{name}.o"]
             jobs.append(subprocess.Popen(command, cwd=work, stderr=subprocess.PIPE, text=True))
         objects = [f"{f.name()}.o" for f in functions]
-        for job in jobs:
-            _, err = job.communicate()
+        errors = [job.communicate()[1] for job in jobs]
+        for job, err in zip(jobs, errors, strict=True):
             if job.returncode != 0:
                 raise KernelBuildError(f"{' '.join(job.args)} failed: {err[-2000:]}", compiler)
         link = [compiler, "-shared", "-o", "kernels.so", *objects, "-lm"]
