@@ -186,7 +186,7 @@ class _Kernel:
         inputs: Sizes of its inputs; outputs: sizes of its outputs (doubles).
     """
 
-    def __init__(self, library: ctypes.CDLL, name: str, inputs: list[int], outputs: list[int]):
+    def __init__(self, library: ctypes.PyDLL, name: str, inputs: list[int], outputs: list[int]):
         function, work = getattr(library, name), getattr(library, f"{name}_work")
         sizes = [ctypes.c_longlong() for _ in range(4)]
         work(*(ctypes.byref(s) for s in sizes))
@@ -237,7 +237,9 @@ class CompiledOutputDynamics:
         self.robot = robot
         self.library_path = Path(library)
         try:
-            lib = ctypes.CDLL(str(self.library_path))
+            # PyDLL keeps the GIL: a CDLL call releases and re-takes it, and with another thread
+            # running (the simulator has some) the re-take waited ms (measured, 0101).
+            lib = ctypes.PyDLL(str(self.library_path))
             sizes = [int(np.prod(shape)) for _, shape in fields]
             self._evaluate = {
                 s: _Kernel(lib, f"output_dynamics_{s.value}", [robot.nq, robot.nv], sizes)

@@ -84,17 +84,16 @@ def _ancestors(k: int, parent: list[int]) -> list[int]:
     return out
 
 
-def _ltdl_solve(L: list[dict], D: list, parent: list[int], rhs: list) -> list:
-    """``x = M⁻¹ rhs`` for one column (a list of SX scalars) from :func:`_ltdl`."""
-    n = len(D)
+def _ltdl_half_solve(L: list[dict], parent: list[int], rhs: list) -> list:
+    """``L⁻ᵀ rhs`` for one column (a list of SX scalars), ``L`` from :func:`_ltdl`.
+
+    With ``M = Lᵀ D L``, ``P M⁻¹ Q = (L⁻ᵀ Pᵀ)ᵀ D⁻¹ (L⁻ᵀ Q)``: one triangular pass per column,
+    and a column that is zero outside a leg and the base stays so (the tree has no fill-in).
+    """
     x = list(rhs)
-    for i in reversed(range(n)):  # x = L⁻ᵀ x
+    for i in reversed(range(len(x))):
         for j, lij in L[i].items():
             x[j] = x[j] - lij * x[i]
-    x = [x[i] / D[i] for i in range(n)]
-    for i in range(n):  # x = L⁻¹ x
-        for j, lij in L[i].items():
-            x[i] = x[i] - lij * x[j]
     return x
 
 
@@ -125,13 +124,10 @@ class ControllerKernels:
 
     Args:
         robot: The design model.
-        factorization: How ``M⁻¹`` is applied: ``"ltdl"`` (sparse tree factorization) or
-            ``"qr"`` (CasADi's symbolic ``solve``, kept for the measurements of 0101).
     """
 
-    def __init__(self, robot: CassieModel, factorization: str = "ltdl") -> None:
+    def __init__(self, robot: CassieModel) -> None:
         self.robot = robot
-        self.factorization = factorization
         self.symbolic = SymbolicModel(robot)
         self.parent = [joint.parent for joint in self.symbolic.chain]
         model = robot.pinocchio
@@ -292,13 +288,16 @@ class ControllerKernels:
         Jc, Jy = W_e[1:10, :], W_e[11:20, :]
         B = np.zeros((n, len(self.actuator_indices)))
         B[self.actuator_indices, np.arange(len(self.actuator_indices))] = 1.0
-        rhs = ca.horzcat(Jc.T, ca.DM(B), -h)
-        X = self._solve_mass(M, rhs)
-        XJ, Xu = X[:, 0:9], X[:, 9:]
-        Rc = Jc @ Xu + ca.horzcat(ca.SX.zeros(9, B.shape[1]), drift_e[1:10])
-        K, R_sym = ca.SX.sym("K", 9, 9), ca.SX.sym("R", 9, Rc.shape[1])
-        Z = ca.Function("spd_solve", [K, R_sym], [_spd_solve(K, R_sym)])(Jc @ XJ, Rc)
-        Ry = Jy @ Xu - (Jy @ XJ) @ Z
+        n_c, n_y = Jc.shape[0], Jy.shape[0]
+        Y, D_inv = self._half_solve(M, ca.horzcat(Jc.T, Jy.T, ca.DM(B), -h))
+        Yc, Yy, Yu = Y[:, :n_c], Y[:, n_c : n_c + n_y], Y[:, n_c + n_y :]
+        Yc_scaled = Yc * ca.repmat(D_inv, 1, n_c)
+        Yy_scaled = Yy * ca.repmat(D_inv, 1, n_y)
+        # K = J_c M⁻¹ J_cᵀ; the right-hand sides J_c M⁻¹ [B | −h] + [0 | drift_c].
+        Rc = Yc_scaled.T @ Yu + ca.horzcat(ca.SX.zeros(n_c, B.shape[1]), drift_e[1:10])
+        K, R_sym = ca.SX.sym("K", n_c, n_c), ca.SX.sym("R", n_c, Rc.shape[1])
+        Z = ca.Function("spd_solve", [K, R_sym], [_spd_solve(K, R_sym)])(Yc_scaled.T @ Yc, Rc)
+        Ry = Yy_scaled.T @ Yu - (Yy_scaled.T @ Yc) @ Z
         A = Ry[:, 0:-1]
         b = Ry[:, -1] + drift_e[11:20]
 
@@ -430,22 +429,22 @@ class ControllerKernels:
             M[i, i] = M[i, i] + float(self.robot.armature[i])
         return M
 
-    def _solve_mass(self, M: ca.SX, rhs: ca.SX) -> ca.SX:
-        if self.factorization == "qr":
-            return ca.solve(M, rhs)
-        column = self._ltdl_function
-        return ca.horzcat(*(column(M, rhs[:, c]) for c in range(rhs.shape[1])))
+    def _half_solve(self, M: ca.SX, rhs: ca.SX) -> tuple[ca.SX, ca.SX]:
+        """``(L⁻ᵀ rhs, D⁻¹)`` of ``M = Lᵀ D L`` (:func:`_ltdl`), column by column."""
+        column = self._half_solve_function
+        parts = [column(M, rhs[:, c]) for c in range(rhs.shape[1])]
+        return ca.horzcat(*(p[0] for p in parts)), parts[0][1]
 
     @cached_property
-    def _ltdl_function(self) -> ca.Function:
-        """``M⁻¹ rhs`` by :func:`_ltdl`, built on plain symbols (scalar operations on long
-        expressions are slow in Python) and called on the expressions."""
+    def _half_solve_function(self) -> ca.Function:
+        """:meth:`_half_solve` of one column, built on plain symbols (Python-level scalar
+        operations on long expressions are slow) and called on the expressions."""
         n = self.nv
         M = ca.SX.sym("M", n, n)
         rhs = ca.SX.sym("rhs", n)
         L, D = _ltdl(M, self.parent)
-        x = ca.vertcat(*_ltdl_solve(L, D, self.parent, [rhs[i] for i in range(n)]))
-        return ca.Function("ltdl_solve", [M, rhs], [x])
+        y = ca.vertcat(*_ltdl_half_solve(L, self.parent, [rhs[i] for i in range(n)]))
+        return ca.Function("ltdl_half_solve", [M, rhs], [y, 1 / ca.vertcat(*D)])
 
     # --- the torque solve --------------------------------------------------------------------
     def solve_inputs(self, fixed_index: int) -> ca.Function:

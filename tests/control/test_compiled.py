@@ -8,6 +8,8 @@ One compile for the session, at ``-O0`` (the same C code as the default ``-O1``,
 from __future__ import annotations
 
 import shutil
+import subprocess
+import sys
 import time
 import warnings
 
@@ -132,6 +134,18 @@ def test_second_build_loads_from_cache_without_compiling(robot, kernel_cache, mo
     dynamics = CompiledOutputDynamics.load(robot, kernel_cache, OPT)
     assert time.perf_counter() - start < 2.0
     assert dynamics.library_path.parent == kernel_cache
+
+
+def test_a_warm_load_imports_neither_casadi_nor_the_optimizer(kernel_cache):
+    """Loading the compiled dynamics from the cache needs no CasADi (and never the optimizer)."""
+    code = (
+        "import sys; from gaitlib.model.cassie import load_cassie; "
+        "from gaitlib.control.compiled import CompiledOutputDynamics; "
+        f"CompiledOutputDynamics.load(load_cassie(), {str(kernel_cache)!r}, {OPT!r}); "
+        "bad = [m for m in sys.modules if m == 'casadi' or m.startswith('gaitlib.optimization')]; "
+        "assert not bad, bad"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
 
 
 def test_missing_compiler_falls_back_to_numpy_with_one_warning(robot, tmp_path, monkeypatch):
