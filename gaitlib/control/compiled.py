@@ -237,8 +237,7 @@ class CompiledOutputDynamics:
         self.robot = robot
         self.library_path = Path(library)
         try:
-            # PyDLL keeps the GIL: a CDLL call releases and re-takes it, and with another thread
-            # running (the simulator has some) the re-take waited ms (measured, 0101).
+            # PyDLL keeps the GIL: no release and re-take around a call of tens of µs.
             lib = ctypes.PyDLL(str(self.library_path))
             sizes = [int(np.prod(shape)) for _, shape in fields]
             self._evaluate = {

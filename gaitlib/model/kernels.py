@@ -10,10 +10,10 @@ Pinocchio velocity coordinates again.
 
 The definitions (outputs, the nine contact/spring/closure constraints, the pelvis Euler rows
 without their ``d(E⁻¹)/dt ω`` term) are those of the NumPy module's docstring; the tests hold
-both paths to 1e-9. The constrained elimination needs ``M⁻¹`` applied to 20 columns: it uses the
-sparse ``LᵀDL`` factorization of the tree-structured mass matrix (Featherstone's LTDL, no
-fill-in), then a dense ``LDLᵀ`` of the 9 × 9 ``K = J_c M⁻¹ J_cᵀ``. Why: see
-``docs/decisions/0101-compiled-tick.md``.
+both paths to 1e-9. The mass matrix is a composite-rigid-body pass in world coordinates; the
+constrained elimination uses its sparse ``LᵀDL`` factorization (Featherstone's LTDL: the tree
+has no fill-in) through ``P M⁻¹ Q = (L⁻ᵀPᵀ)ᵀ D⁻¹ (L⁻ᵀQ)``, then a dense ``LDLᵀ`` of the 9 × 9
+``K = J_c M⁻¹ J_cᵀ``. Why: see ``docs/decisions/0101-compiled-tick.md``.
 """
 
 from __future__ import annotations
