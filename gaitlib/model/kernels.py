@@ -84,7 +84,7 @@ def _ancestors(k: int, parent: list[int]) -> list[int]:
     return out
 
 
-def _ltdl_half_solve(L: list[dict], parent: list[int], rhs: list) -> list:
+def _ltdl_half_solve(L: list[dict], rhs: list) -> list:
     """``L⁻ᵀ rhs`` for one column (a list of SX scalars), ``L`` from :func:`_ltdl`.
 
     With ``M = Lᵀ D L``, ``P M⁻¹ Q = (L⁻ᵀ Pᵀ)ᵀ D⁻¹ (L⁻ᵀ Q)``: one triangular pass per column,
@@ -209,7 +209,7 @@ class ControllerKernels:
         robot, sym, n = self.robot, self.symbolic, self.nv
         q_e, v_e = ca.SX.sym("q_e", n), ca.SX.sym("v_e", n)
         forward = sym._forward(q_e, v_e, None, gravity=False)
-        stance, swing = self._frame(forward, self.contact_frames[side]), None
+        stance = self._frame(forward, self.contact_frames[side])
         swing = self._frame(forward, self.contact_frames[side.other])
         p_st, R_st, v_st, w_st, a_st, al_st = stance
         p_sw, R_sw, v_sw, w_sw, a_sw, al_sw = swing
@@ -443,7 +443,7 @@ class ControllerKernels:
         M = ca.SX.sym("M", n, n)
         rhs = ca.SX.sym("rhs", n)
         L, D = _ltdl(M, self.parent)
-        y = ca.vertcat(*_ltdl_half_solve(L, self.parent, [rhs[i] for i in range(n)]))
+        y = ca.vertcat(*_ltdl_half_solve(L, [rhs[i] for i in range(n)]))
         return ca.Function("ltdl_half_solve", [M, rhs], [y, 1 / ca.vertcat(*D)])
 
     # --- the torque solve --------------------------------------------------------------------
