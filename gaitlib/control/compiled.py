@@ -42,7 +42,11 @@ __all__ = [
 ]
 
 OPT_LEVEL = "-O1"  # 0101: −O1 is 3× faster than −O0 at run time; −O2 doubles the compile only
-_KERNEL_SOURCES = ("gaitlib.model.kernels", "gaitlib.model.symbolic")
+_KERNEL_SOURCES = (
+    "gaitlib.model.kernels",
+    "gaitlib.model.double_support_kernel",
+    "gaitlib.model.symbolic",
+)
 _P = ctypes.POINTER(ctypes.c_double)
 
 
@@ -101,14 +105,14 @@ def _digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _cached_library(folder: Path, key: str) -> tuple[Path, list] | None:
-    """The cached library of ``key`` and its output layout if its manifest and digest agree."""
+def _cached_library(folder: Path, key: str) -> tuple[Path, dict] | None:
+    """The cached library of ``key`` and its manifest if the manifest and digest agree."""
     manifest = folder / f"kernels-{key}.json"
     try:
         entry = json.loads(manifest.read_text())
         library = folder / entry["library"]
         if _digest(library) == entry["sha256"]:
-            return library, [(name, tuple(shape)) for name, shape in entry["fields"]]
+            return library, entry
     except (OSError, ValueError, KeyError, TypeError):
         pass
     return None
@@ -116,8 +120,8 @@ def _cached_library(folder: Path, key: str) -> tuple[Path, list] | None:
 
 def build_library(
     robot: CassieModel, folder: Path, key: str, opt_level: str = OPT_LEVEL
-) -> tuple[Path, list]:
-    """Generate, compile and cache the kernels' shared library; returns it and its layout.
+) -> tuple[Path, dict]:
+    """Generate, compile and cache the kernels' shared library; returns it and its manifest.
 
     Raises:
         KernelBuildError: no compiler, or it failed (its output is in the message).
@@ -132,6 +136,7 @@ def build_library(
     try:
         import casadi as ca
 
+        from gaitlib.model.double_support_kernel import DOUBLE_SUPPORT_FIELDS, build_double_support
         from gaitlib.model.kernels import OUTPUT_FIELDS, ControllerKernels
     except ImportError as err:
         raise KernelBuildError(f"CasADi is not importable ({err})", compiler) from err
@@ -145,6 +150,7 @@ def build_library(
     kernels = ControllerKernels(robot)
     functions = [kernels.output_dynamics(s) for s in SIDES]
     functions += [kernels.solve_inputs(k) for k in _toe_columns(robot).values()]
+    functions.append(build_double_support(kernels))
     try:
         jobs = []
         for function in functions:  # one file each, compiled in parallel
@@ -167,17 +173,33 @@ def build_library(
         library = folder / f"kernels-{key}-{digest[:16]}.so"
         os.replace(work / "kernels.so", library)
         manifest = work / "manifest.json"
-        entry = {"library": library.name, "sha256": digest, "fields": OUTPUT_FIELDS}
+        entry = {
+            "library": library.name,
+            "sha256": digest,
+            "fields": OUTPUT_FIELDS,
+            "double_support_fields": DOUBLE_SUPPORT_FIELDS,
+        }
         manifest.write_text(json.dumps(entry))
         os.replace(manifest, folder / f"kernels-{key}.json")  # the entry exists from here on
     except OSError as err:
         raise KernelBuildError(f"{err}", compiler, folder) from err
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    return library, list(OUTPUT_FIELDS)
+    return library, json.loads(json.dumps(entry))
 
 
-class _Kernel:
+def cached_or_built(
+    robot: CassieModel, folder: Path | None = None, opt_level: str = OPT_LEVEL
+) -> tuple[Path, dict]:
+    """The kernels' library and manifest from the cache (``folder``, default
+    :func:`cache_dir`), built on a miss."""
+    folder = Path(folder) if folder is not None else cache_dir()
+    key = kernel_key(robot, opt_level)
+    entry = _cached_library(folder, key)
+    return entry if entry is not None else build_library(robot, folder, key, opt_level)
+
+
+class Kernel:
     """One generated C function called through ctypes with preallocated buffers.
 
     Args:
@@ -241,12 +263,12 @@ class CompiledOutputDynamics:
             lib = ctypes.PyDLL(str(self.library_path))
             sizes = [int(np.prod(shape)) for _, shape in fields]
             self._evaluate = {
-                s: _Kernel(lib, f"output_dynamics_{s.value}", [robot.nq, robot.nv], sizes)
+                s: Kernel(lib, f"output_dynamics_{s.value}", [robot.nq, robot.nv], sizes)
                 for s in SIDES
             }
             self._toe = _toe_columns(robot)
             self._solve = {
-                k: _Kernel(lib, f"solve_inputs_{k}", [90, 9, 9, 1, 10, 1], [10])
+                k: Kernel(lib, f"solve_inputs_{k}", [90, 9, 9, 1, 10, 1], [10])
                 for k in self._toe.values()
             }
         except (OSError, AttributeError) as err:
@@ -275,12 +297,8 @@ class CompiledOutputDynamics:
         cls, robot: CassieModel, folder: Path | None = None, opt_level: str = OPT_LEVEL
     ) -> CompiledOutputDynamics:
         """From the cache (``folder``, default :func:`cache_dir`), building it on a miss."""
-        folder = Path(folder) if folder is not None else cache_dir()
-        key = kernel_key(robot, opt_level)
-        entry = _cached_library(folder, key)
-        if entry is None:
-            entry = build_library(robot, folder, key, opt_level)
-        return cls(robot, *entry)
+        library, entry = cached_or_built(robot, folder, opt_level)
+        return cls(robot, library, [(name, tuple(shape)) for name, shape in entry["fields"]])
 
     def evaluate(
         self, q: np.ndarray, v: np.ndarray, stance: Side | str, dynamics: bool = True

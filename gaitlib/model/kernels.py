@@ -283,21 +283,7 @@ class ControllerKernels:
         dy = W_e[11:20, :] @ v_e
 
         # Constrained dynamics in the Euler layout (see output_dynamics.py's docstring).
-        M = self._mass_matrix(forward)
-        h = sym.bias(q_e, v_e)
-        Jc, Jy = W_e[1:10, :], W_e[11:20, :]
-        B = np.zeros((n, len(self.actuator_indices)))
-        B[self.actuator_indices, np.arange(len(self.actuator_indices))] = 1.0
-        n_c, n_y = Jc.shape[0], Jy.shape[0]
-        Y, D_inv = self._half_solve(M, ca.horzcat(Jc.T, Jy.T, ca.DM(B), -h))
-        Yc, Yy, Yu = Y[:, :n_c], Y[:, n_c : n_c + n_y], Y[:, n_c + n_y :]
-        Yc_scaled = Yc * ca.repmat(D_inv, 1, n_c)
-        Yy_scaled = Yy * ca.repmat(D_inv, 1, n_y)
-        # K = J_c M⁻¹ J_cᵀ; the right-hand sides J_c M⁻¹ [B | −h] + [0 | drift_c].
-        Rc = Yc_scaled.T @ Yu + ca.horzcat(ca.SX.zeros(n_c, B.shape[1]), drift_e[1:10])
-        K, R_sym = ca.SX.sym("K", n_c, n_c), ca.SX.sym("R", n_c, Rc.shape[1])
-        Z = ca.Function("spd_solve", [K, R_sym], [_spd_solve(K, R_sym)])(Yc_scaled.T @ Yc, Rc)
-        Ry = Yy_scaled.T @ Yu - (Yy_scaled.T @ Yc) @ Z
+        Ry = self.constrained(forward, q_e, v_e, W_e[1:10, :], drift_e[1:10], W_e[11:20, :])
         A = Ry[:, 0:-1]
         b = Ry[:, -1] + drift_e[11:20]
 
@@ -347,6 +333,25 @@ class ControllerKernels:
         return ca.Function(
             f"output_dynamics_{side.value}", [q, v], outputs, ["q", "v"], names, {"cse": True}
         )
+
+    def constrained(self, forward, q_e, v_e, Jc, drift_c, Jy) -> ca.SX:
+        """``[A | b − drift_y]`` of ``ÿ = A u + b`` under the constraints ``J_c q̈ + drift_c = 0``
+        (Euler layout): ``J_y M⁻¹ [B | −h] − J_y M⁻¹ J_cᵀ K⁻¹ (J_c M⁻¹ [B | −h] + [0 | drift_c])``.
+        """
+        n = self.nv
+        M = self._mass_matrix(forward)
+        h = self.symbolic.bias(q_e, v_e)
+        B = np.zeros((n, len(self.actuator_indices)))
+        B[self.actuator_indices, np.arange(len(self.actuator_indices))] = 1.0
+        n_c, n_y = Jc.shape[0], Jy.shape[0]
+        Y, D_inv = self._half_solve(M, ca.horzcat(Jc.T, Jy.T, ca.DM(B), -h))
+        Yc, Yy, Yu = Y[:, :n_c], Y[:, n_c : n_c + n_y], Y[:, n_c + n_y :]
+        Yc_scaled = Yc * ca.repmat(D_inv, 1, n_c)
+        Yy_scaled = Yy * ca.repmat(D_inv, 1, n_y)
+        Rc = Yc_scaled.T @ Yu + ca.horzcat(ca.SX.zeros(n_c, B.shape[1]), drift_c)
+        K, R_sym = ca.SX.sym("K", n_c, n_c), ca.SX.sym("R", n_c, Rc.shape[1])
+        Z = ca.Function("spd_solve", [K, R_sym], [_spd_solve(K, R_sym)])(Yc_scaled.T @ Yc, Rc)
+        return Yy_scaled.T @ Yu - (Yy_scaled.T @ Yc) @ Z
 
     def _offset(self, side: Side, frame: str) -> np.ndarray:
         """A sole point in ``side``'s contact frame (both frames on the foot body) [m]."""

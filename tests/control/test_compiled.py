@@ -22,6 +22,8 @@ from gaitlib.control.compiled import (
     KernelBuildError,
     make_output_dynamics,
 )
+from gaitlib.control.compiled_double_support import CompiledDoubleSupportDynamics
+from gaitlib.control.double_support import DoubleSupportDynamics
 from gaitlib.control.output_dynamics import OutputDynamics
 from gaitlib.model.cassie import standing_configuration
 from gaitlib.side import SIDES
@@ -111,6 +113,16 @@ def test_compiled_solve_inputs_equals_numpy_solve(robot, compiled):
             args = (ydd, toes[side], float(rng.normal(0, 10)), reference, 0.3)
             expected = OutputDynamics.solve_inputs(numpy_path.evaluate(q, v, side.value), *args)
             assert _close(compiled.solve_inputs(out, *args), expected)
+
+
+def test_compiled_double_support_equals_numpy_path_on_random_states(robot, kernel_cache):
+    """The launch's y, ẏ, A, b and feet agree with DoubleSupportDynamics to 1e-9 (relative)."""
+    numpy_path = DoubleSupportDynamics(robot)
+    compiled_ds = CompiledDoubleSupportDynamics.load(robot, kernel_cache, OPT)
+    for q, v, _ in _states(robot, seed=13):
+        expected, found = numpy_path.evaluate(q, v), compiled_ds.evaluate(q, v)
+        for name, a, b in zip(("y", "dy", "A", "b", "feet"), found, expected, strict=True):
+            assert np.shape(a) == np.shape(b) and _close(a, b), name
 
 
 def test_evaluate_returns_arrays_that_later_calls_do_not_overwrite(robot, compiled):
