@@ -2,9 +2,10 @@
 
 Times ``evaluate(q, v, stance, dynamics=True)`` and the damped ``solve_inputs`` of
 :class:`gaitlib.control.output_dynamics.OutputDynamics` and of
-:class:`gaitlib.control.compiled.CompiledOutputDynamics` at random states near the standing
-pose, plus the cold build (CasADi graphs, C generation, ``cc``) into an empty cache folder and
-the warm-cache load. Each call is timed in wall time (``perf_counter``) and in thread CPU time
+:class:`gaitlib.control.compiled.CompiledOutputDynamics`, and the launch's double-support
+``evaluate`` (a quarter as many calls), at random states near the standing pose, plus the
+cold build (CasADi graphs, C generation, ``cc``) into an empty cache folder and the warm-cache
+load. Each call is timed in wall time (``perf_counter``) and in thread CPU time
 (``thread_time``): on a shared machine the wall p99 is the scheduler's, the CPU time the code's.
 
 Usage::
@@ -26,6 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from gaitlib.control.compiled import OPT_LEVEL, CompiledOutputDynamics
+from gaitlib.control.compiled_double_support import CompiledDoubleSupportDynamics
+from gaitlib.control.double_support import DoubleSupportDynamics
 from gaitlib.control.output_dynamics import OutputDynamics
 from gaitlib.model.cassie import load_cassie, standing_configuration
 
@@ -89,6 +92,12 @@ def main() -> None:
                 for out, toe in outs
             ]
             results[f"{name}_solve_inputs"] = _time(solve, solves)
+        launch = [(q, v) for q, v, _ in states[: max(args.calls // 4, 1)]]
+        for name, dynamics in (
+            ("numpy", DoubleSupportDynamics(robot)),
+            ("compiled", CompiledDoubleSupportDynamics.load(robot, folder, args.opt)),
+        ):
+            results[f"{name}_double_support"] = _time(dynamics.evaluate, launch)
 
     print(f"output dynamics per call, {args.calls} calls, compiled with {args.opt}")
     print(f"{'':28s} {'median µs':>10s} {'p99 µs':>10s} {'CPU med µs':>11s} {'CPU p99 µs':>11s}")
