@@ -20,6 +20,7 @@ import importlib.metadata
 import importlib.util
 import json
 import os
+import platform
 import shutil
 import subprocess
 import tempfile
@@ -61,7 +62,7 @@ class KernelBuildError(GaitlibError):
 
     def __init__(self, reason: str, compiler: str | None = None, path: Path | None = None):
         self.reason, self.compiler, self.path = reason, compiler, path
-        super().__init__(f"compiled output dynamics unavailable: {reason}")
+        super().__init__(f"compiled kernels unavailable: {reason}")
 
 
 def cache_dir() -> Path:
@@ -95,10 +96,18 @@ def kernel_key(robot: CassieModel, opt_level: str = OPT_LEVEL) -> str:
         "closures": [[c.frame_a, c.frame_b] for c in desc.closures],
         "actuators": list(robot.actuator_names),
         "sources": [s.hexdigest() for s in sources],
-        "casadi": importlib.metadata.version("casadi"),
+        "casadi": _casadi_version(),
+        "machine": platform.machine(),
         "flags": [*opt_level.split(), "-shared", "-fPIC"],
     }
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:24]
+
+
+def _casadi_version() -> str:
+    try:
+        return importlib.metadata.version("casadi")
+    except importlib.metadata.PackageNotFoundError:
+        return "absent"  # a cold build then fails with a KernelBuildError
 
 
 def _digest(path: Path) -> str:
@@ -213,6 +222,8 @@ class Kernel:
         sizes = [ctypes.c_longlong() for _ in range(4)]
         work(*(ctypes.byref(s) for s in sizes))
         n_arg, n_res, n_iw, n_w = (int(s.value) for s in sizes)
+        if n_arg < len(inputs) or n_res < len(outputs):
+            raise KernelBuildError(f"{name} in the library does not have the expected signature")
         self.inputs = [np.zeros(n) for n in inputs]
         self.offsets = np.concatenate([[0], np.cumsum(outputs)]).astype(int)
         self.output = np.zeros(int(self.offsets[-1]))

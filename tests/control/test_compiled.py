@@ -1,8 +1,9 @@
-"""The compiled output dynamics (gaitlib.control.compiled) against the NumPy path, and its cache.
+"""The compiled kernels (gaitlib.control.compiled, compiled_double_support) against the NumPy
+paths, and their cache.
 
-One compile for the session, at ``-O0`` (the same C code as the default ``-O1``, built in
-~5 s instead of ~25 s; the CasADi graphs take another ~10 s): ~15 s of the file's ~35 s on this
-2-core machine; the corrupted-entry test compiles once more.
+One compile for the session, at ``-O0`` (the same C code as the default ``-O1``, built ~3.5×
+faster): ~21 s including the CasADi graphs on this 2-core machine (load ~2); the
+corrupted-entry test compiles once more (~21 s); the file takes ~45 s in all.
 """
 
 from __future__ import annotations
@@ -22,7 +23,10 @@ from gaitlib.control.compiled import (
     KernelBuildError,
     make_output_dynamics,
 )
-from gaitlib.control.compiled_double_support import CompiledDoubleSupportDynamics
+from gaitlib.control.compiled_double_support import (
+    CompiledDoubleSupportDynamics,
+    make_double_support_dynamics,
+)
 from gaitlib.control.double_support import DoubleSupportDynamics
 from gaitlib.control.output_dynamics import OutputDynamics
 from gaitlib.model.cassie import standing_configuration
@@ -162,7 +166,8 @@ def test_a_warm_load_imports_neither_casadi_nor_the_optimizer(kernel_cache):
 
 def test_missing_compiler_falls_back_to_numpy_with_one_warning(robot, tmp_path, monkeypatch):
     """With CC naming no program and a cold cache, the factory warns once and returns the
-    NumPy output dynamics; with compiled=True it raises a KernelBuildError instead."""
+    NumPy output dynamics (the double-support factory likewise); with compiled=True it raises
+    a KernelBuildError instead."""
     monkeypatch.setenv("CC", "/nonexistent/cc")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -171,6 +176,10 @@ def test_missing_compiler_falls_back_to_numpy_with_one_warning(robot, tmp_path, 
     assert len(caught) == 1 and "no C compiler" in str(caught[0].message)
     with pytest.raises(KernelBuildError, match="no C compiler"):
         make_output_dynamics(robot, compiled=True, folder=tmp_path)
+    with pytest.warns(RuntimeWarning, match="no C compiler"):
+        assert isinstance(
+            make_double_support_dynamics(robot, folder=tmp_path), DoubleSupportDynamics
+        )
 
 
 def test_corrupted_cache_entry_is_rebuilt_not_loaded(robot, kernel_cache, tmp_path, monkeypatch):
