@@ -42,7 +42,7 @@ __all__ = [
     "make_output_dynamics",
 ]
 
-OPT_LEVEL = "-O1"  # 0101: −O1 is 3× faster than −O0 at run time; −O2 doubles the compile only
+OPT_LEVEL = "-O1"  # 0101: 2.5× faster than −O0 at run time; −O2 only doubles the compile
 _KERNEL_SOURCES = (
     "gaitlib.model.kernels",
     "gaitlib.model.double_support_kernel",

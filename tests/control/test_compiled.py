@@ -1,7 +1,7 @@
 """The compiled kernels (gaitlib.control.compiled, compiled_double_support) against the NumPy
 paths, and their cache.
 
-One compile for the session, at ``-O0`` (the same C code as the default ``-O1``, built ~3.5×
+One compile for the session, at ``-O0`` (the same C code as the default ``-O1``, built ~5×
 faster): ~21 s including the CasADi graphs on this 2-core machine (load ~2); the
 corrupted-entry test compiles once more (~21 s); the file takes ~45 s in all.
 """
