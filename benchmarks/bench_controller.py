@@ -32,7 +32,6 @@ import numpy as np
 
 from gaitlib.alip.mpc import AnkleTorqueMPC
 from gaitlib.control.gaits import ControlDomain
-from gaitlib.control.output_dynamics import OutputDynamics
 from gaitlib.control.walking import WalkingController
 from gaitlib.sim.runner import run_scenario
 from gaitlib.sim.scenario import load_scenario
@@ -163,7 +162,7 @@ class time_parts:  # noqa: N801 (used like a function; restore() undoes it)
         self._undo = []
         self._wrap(controller.state_map, "design_state", "state map")
         self._wrap(controller.dynamics, "evaluate", "output dynamics (evaluate)")
-        self._wrap(OutputDynamics, "solve_inputs", "torques (solve_inputs)", static=True)
+        self._wrap(controller.dynamics, "solve_inputs", "torques (solve_inputs)")
         self._wrap(controller, "_alip", "ALIP state (_alip)")
         self._wrap(ControlDomain, "nominal", "gait nominal")
         self._wrap(controller.footholds, "apply", "footholds")

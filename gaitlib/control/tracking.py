@@ -22,11 +22,27 @@ from typing import ClassVar
 import numpy as np
 
 from gaitlib.control import settings as s
-from gaitlib.control.output_dynamics import N_OUTPUTS, OutputDynamics, OutputState
+from gaitlib.control.output_dynamics import N_OUTPUTS, OutputState
 from gaitlib.model.cassie import CassieModel, standing_configuration
 from gaitlib.side import SIDES, Side
 
-__all__ = ["OutputTracker", "RigidLegs", "Tracking", "TrackingConfig"]
+__all__ = ["Kernel", "OutputTracker", "RigidLegs", "Tracking", "TrackingConfig"]
+
+
+class Kernel(enum.Enum):
+    """Where the output dynamics are evaluated (:mod:`gaitlib.control.compiled`)."""
+
+    AUTO = "auto"
+    """Compiled C kernels when a C compiler works, else NumPy with one warning."""
+    COMPILED = "compiled"
+    """Compiled C kernels, or refuse to build the controller."""
+    NUMPY = "numpy"
+    """The NumPy/Pinocchio reference path."""
+
+    @property
+    def compiled(self) -> bool | None:
+        """The ``compiled`` argument of :func:`~gaitlib.control.compiled.make_output_dynamics`."""
+        return {Kernel.AUTO: None, Kernel.COMPILED: True, Kernel.NUMPY: False}[self]
 
 
 class Tracking(enum.Enum):
@@ -53,6 +69,7 @@ class TrackingConfig:
     SECTION: ClassVar[str] = "tracking"
 
     law: Tracking = s.choice(Tracking.OUTPUT_LINEARIZATION, "how outputs become torques")
+    kernel: Kernel = s.choice(Kernel.AUTO, "compiled C kernels or the NumPy reference path")
     kp_per_s2: tuple[float, ...] = s.numbers(
         _KP, "output stiffness: ÿ_cmd = ÿ_d − kp e − kd ė [1/s²]", length=N_OUTPUTS, low=0.0
     )
@@ -130,10 +147,13 @@ class OutputTracker:
     Args:
         config: Settings.
         torque_limits_Nm: Joint torque limits (10,) in actuator order [N·m].
+        dynamics: The output dynamics (NumPy or compiled) whose ``solve_inputs`` and
+            ``joint_corrections`` invert them.
     """
 
-    def __init__(self, config: TrackingConfig, torque_limits_Nm: np.ndarray) -> None:
+    def __init__(self, config: TrackingConfig, torque_limits_Nm: np.ndarray, dynamics) -> None:
         self.config = config
+        self._dynamics = dynamics
         self._kp = np.array(config.kp_per_s2)
         self._kd = np.array(config.kd_per_s)
         self._joint_kp = np.tile(config.joint_kp_Nm_per_rad, 2)
@@ -172,12 +192,12 @@ class OutputTracker:
         de = out.dy - dyd
         cfg = self.config
         if cfg.law is Tracking.JOINT_PD:
-            dq, dv = OutputDynamics.joint_corrections(out, e, de)
+            dq, dv = self._dynamics.joint_corrections(out, e, de)
             tau = cfg.feedforward_scale * nominal_Nm + self._joint_kp * dq + self._joint_kd * dv
             tau[toe] = toe_torque_Nm
         else:
             ydd = ddyd - self._kp * e - self._kd * de
-            tau = OutputDynamics.solve_inputs(
+            tau = self._dynamics.solve_inputs(
                 out, ydd, toe, toe_torque_Nm, nominal_Nm, cfg.output_damping
             )
         return self.clip(tau), e

@@ -40,15 +40,16 @@ import pinocchio as pin
 
 from gaitlib.alip import world_planes
 from gaitlib.control.ankle import AnkleController
+from gaitlib.control.compiled import make_output_dynamics
+from gaitlib.control.compiled_double_support import make_double_support_dynamics
 from gaitlib.control.config import WalkingConfig
-from gaitlib.control.double_support import DoubleSupportDynamics
 from gaitlib.control.gait_selection import GaitBank, GaitSelector
 from gaitlib.control.gaits import ControlGait, LibraryRefusedError
 from gaitlib.control.heading import HeadingKeeper, yaw_of
 from gaitlib.control.incline import InclineEstimator
 from gaitlib.control.interface import RobotState
 from gaitlib.control.launch import launch_torques, plan_launch
-from gaitlib.control.output_dynamics import OutputDynamics, OutputState
+from gaitlib.control.output_dynamics import OutputState
 from gaitlib.control.placement import FootholdPlanner
 from gaitlib.control.speed_tracking import SpeedTracker
 from gaitlib.control.state_map import StateMap
@@ -102,9 +103,10 @@ class WalkingController:
         self.start_gait = self.selector.start_gait
         self.state_map = StateMap(robot)
         self.rigid_legs = RigidLegs(robot)
-        self.dynamics = OutputDynamics(robot)
-        self.double_support = DoubleSupportDynamics(robot)
-        self.tracker = OutputTracker(cfg.tracking, robot.torque_limits())
+        compiled = cfg.tracking.kernel.compiled
+        self.dynamics = make_output_dynamics(robot, compiled=compiled)
+        self.double_support = make_double_support_dynamics(robot, compiled=compiled)
+        self.tracker = OutputTracker(cfg.tracking, robot.torque_limits(), self.dynamics)
         self.touchdown = TouchdownDetector(cfg.touchdown)
         self.incline = InclineEstimator(cfg.gait_selection.incline_filter_s)
         self.speed = SpeedTracker(cfg.speed)
@@ -124,7 +126,6 @@ class WalkingController:
         self._launch_gains = tuple(
             np.tile(g, 2) for g in (cfg.launch.joint_kp_Nm_per_rad, cfg.launch.joint_kd_Nms_per_rad)
         )
-        self._momentum_data = robot.pinocchio.createData()
         self._launch = None
         self._swing_spring_rad = 0.0
         self.status = ControllerStatus()
@@ -225,7 +226,7 @@ class WalkingController:
             yd[Output.STANCE_HIP_YAW] += heading.stance_yaw_rad
             yd[Output.SWING_HIP_YAW] -= heading.swing_yaw_rad
             st.heading_error_rad = heading.error_rad
-        alip = self._alip(q, v, out)
+        alip = self._alip(out)
         self.speed.sample(alip[1])
         alip = alip[0]
         st.alip_state = (
@@ -287,14 +288,13 @@ class WalkingController:
     def _outputs(self, q: np.ndarray, v: np.ndarray, stance: Side) -> OutputState:
         return self.dynamics.evaluate(q, v, stance, dynamics=self.tracker.needs_dynamics)
 
-    def _alip(self, q: np.ndarray, v: np.ndarray, out: OutputState):
+    def _alip(self, out: OutputState):
         """ALIP coordinates about the stance contact (world x forward, z up), relative to its
         velocity (a belt's), and the CoM speed along the estimated slope [m/s]."""
-        data = self._momentum_data
-        momentum = pin.computeCentroidalMomentum(self.robot.pinocchio, data, q, v)
         planes = world_planes(
-            self._mass, data.com[0], momentum.linear / self._mass, momentum.angular,
-            out.stance_point_world_m, out.stance_point_velocity_world_mps,
+            self._mass, out.com_world_m, out.com_velocity_world_mps,
+            out.angular_momentum_about_com, out.stance_point_world_m,
+            out.stance_point_velocity_world_mps,
         )  # fmt: skip
         slope = math.radians(self.incline.estimate_deg)
         vc = planes.com_velocity_mps
@@ -310,7 +310,7 @@ class WalkingController:
             return False
         domain = self._domain
         s = min(max(elapsed / self._gait.step_duration_s, 0.0), 1.0)
-        deficit = float(domain.nominal(s).L_sagittal) - self._alip(q, v, out)[0].L_sagittal
+        deficit = float(domain.nominal(s).L_sagittal) - self._alip(out)[0].L_sagittal
         if not deficit >= self.surface.deficit_threshold(self._mass, domain.mean_height_m):
             return False
         self.surface.board(gain, float(out.stance_point_world_m[0]))

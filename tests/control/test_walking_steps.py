@@ -7,7 +7,7 @@ test_surface_watch.py, ...); here the orchestrator's use of them.
 
 from __future__ import annotations
 
-from types import SimpleNamespace
+import dataclasses
 
 import numpy as np
 import pytest
@@ -52,7 +52,8 @@ def test_a_stance_foot_carried_off_faster_than_the_last_surface_takes_the_step_b
     def first_boarding(speed_mps: float, t0: float, robot_speed_mps: float = 0.0):
         v = still.copy()
         v[0] = robot_speed_mps  # the pelvis is level: its x axis is the world's
-        out = SimpleNamespace(
+        out = dataclasses.replace(
+            controller._outputs(q, v, Side.LEFT),
             stance_point_velocity_world_mps=np.array([speed_mps, 0.0, 0.0]),
             stance_point_world_m=contact,
         )
@@ -118,8 +119,10 @@ def test_the_measured_forward_speed_is_along_the_estimated_slope(controller, rob
     slope = np.radians(15.0)
     v[0], v[2] = np.cos(slope), np.sin(slope)
     controller.incline.estimate_deg = incline_deg
-    out = SimpleNamespace(
-        stance_point_world_m=np.zeros(3), stance_point_velocity_world_mps=np.zeros(3)
+    out = dataclasses.replace(
+        controller._outputs(q, v, Side.LEFT),
+        stance_point_world_m=np.zeros(3),
+        stance_point_velocity_world_mps=np.zeros(3),
     )
-    _, speed = controller._alip(q, v, out)
+    _, speed = controller._alip(out)
     assert speed == pytest.approx(1.0 if incline_deg == 15.0 else np.cos(slope), abs=1e-9)
