@@ -33,19 +33,19 @@ pitch; the pelvis Euler-angle rows leave out the small ``d(E⁻¹)/dt ω`` term.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from functools import cache, cached_property
 
 import numpy as np
 import pinocchio as pin
 from scipy.linalg import lapack
 
+from gaitlib.control.output_inversion import joint_corrections, solve_inputs
+from gaitlib.control.output_state import OutputState, StanceJointMap
 from gaitlib.errors import ModelError
 from gaitlib.model.cassie import CassieModel
 from gaitlib.model.outputs import N_OUTPUTS, OUTPUT_NAMES
 from gaitlib.side import Side
 
-__all__ = ["N_OUTPUTS", "OUTPUT_NAMES", "OutputDynamics", "OutputState"]
+__all__ = ["N_OUTPUTS", "OUTPUT_NAMES", "OutputDynamics", "OutputState", "StanceJointMap"]
 
 _LOCAL = pin.ReferenceFrame.LOCAL
 _WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -59,102 +59,6 @@ _gesv = lapack.dgesv  # LU solve without numpy.linalg.solve's ~8 µs of checks
 #   11-19   the nine outputs: J_y
 _ROLL, _CONSTRAINTS, _TOE, _OUTPUTS = 0, slice(1, 10), 10, slice(11, 20)
 _STANCE_LOCAL_ROWS = np.array([3, 0, 1, 2, 4, 5])  # frame Jacobian rows into W[0:6]
-
-
-@dataclass(frozen=True, eq=False)
-class OutputState:
-    """Outputs and their constrained dynamics at one state.
-
-    Attributes:
-        y: Outputs h(q) (9,) [rad, m].
-        dy: Output rates J_y v (9,).
-        J: Output Jacobian ∂h/∂q in Pinocchio velocity coordinates (9 × 20).
-        drift: J̇_y v (9,).
-        free_columns: The nine actuator columns of :attr:`joint_map` other than the stance toe.
-        stance_fixed_rows: The 11 velocity constraints (11 × 20) of the stance-fixed robot:
-            the stance contact frame's roll, the nine rows of J_c and the stance toe (the
-            first rows of the evaluation's Jacobian rows; ``J`` is its last nine).
-        joint_map_solver: Solves ``stance_fixed_rows`` for :attr:`joint_map`.
-        stance_point_velocity_world_mps: Velocity of the stance contact point (3,) [m/s]: the
-            surface's velocity on a treadmill or walkway while the foot does not slip.
-        stance_sole_low_m: World z of the lower of the stance sole's toe and heel points [m].
-        swing_sole_low_m: The same for the swing sole [m].
-        A: ∂ÿ/∂u (9 × 10), actuator order of the design model (``None`` without dynamics).
-        b: ÿ at u = 0 (9,) (``None`` without dynamics).
-        stance_point_world_m: Stance contact point (3,) [m].
-        swing_point_world_m: Swing contact point (3,) [m].
-        stance_rotation: Stance contact frame orientation in the world (3 × 3).
-        com_world_m: Centre of mass (3,) [m].
-        stance_pitch_rate_radps: Stance contact frame's angular rate about its y axis [rad/s].
-        swing_heading_rad: Heading (yaw of the horizontal part of the x axis) of the swing
-            contact frame in the world [rad].
-        com_velocity_world_mps: CoM velocity in the world (3,) [m/s] (the ALIP state's).
-        angular_momentum_about_com: Angular momentum about the CoM, world axes (3,)
-            [kg·m²/s].
-    """
-
-    y: np.ndarray
-    dy: np.ndarray
-    J: np.ndarray
-    drift: np.ndarray
-    free_columns: list[int]
-    stance_fixed_rows: np.ndarray
-    joint_map_solver: StanceJointMap
-    stance_point_velocity_world_mps: np.ndarray
-    stance_sole_low_m: float
-    swing_sole_low_m: float
-    A: np.ndarray | None
-    b: np.ndarray | None
-    stance_point_world_m: np.ndarray
-    swing_point_world_m: np.ndarray
-    stance_rotation: np.ndarray
-    com_world_m: np.ndarray
-    stance_pitch_rate_radps: float = 0.0
-    swing_heading_rad: float = 0.0
-    com_velocity_world_mps: np.ndarray | None = None
-    angular_momentum_about_com: np.ndarray | None = None
-
-    @cached_property
-    def joint_map(self) -> np.ndarray:
-        """∂q/∂q_a (20 × 10) of the stance-fixed robot: how the generalized velocity follows the
-        actuator joints when the stance foot is fully fixed (roll included), the springs and
-        closures hold and the stance toe is still (its column is zero).
-
-        Solved on first access (the output-linearization tick never reads it).
-        """
-        return self.joint_map_solver.solve(self.stance_fixed_rows)
-
-
-class StanceJointMap:
-    """∂q/∂q_a from the stance-fixed constraint rows of one stance foot.
-
-    Args:
-        nv: Velocity dimension.
-        actuator_indices: Velocity index of each actuator (design order).
-        toe: Velocity index of the stance toe.
-    """
-
-    def __init__(self, nv: int, actuator_indices: np.ndarray, toe: int) -> None:
-        free = [int(i) for i in actuator_indices if i != toe]
-        dependent = [i for i in range(nv) if i not in free]  # base, springs, tarsi, toe
-        columns = [int(np.flatnonzero(actuator_indices == i)[0]) for i in free]
-        self.free_columns = columns
-        self._n_dependent = len(dependent)
-        self._column_order = np.array(dependent + free)  # dependent coordinates first
-        self._template = np.zeros((nv, len(actuator_indices)))
-        self._template[free, columns] = 1.0
-        self._dependent_block = np.ix_(dependent, columns)
-
-    def solve(self, rows: np.ndarray) -> np.ndarray:
-        """The joint map (nv × n_u) of the rows (11 × nv) that the stance-fixed robot holds."""
-        ordered = rows.take(self._column_order, axis=1)
-        n = self._n_dependent
-        _, _, block, info = _gesv(ordered[:, :n], ordered[:, n:])
-        if info != 0:
-            raise np.linalg.LinAlgError("singular stance-fixed joint map")
-        N = self._template.copy()
-        N[self._dependent_block] = -block
-        return N
 
 
 class _Side:
@@ -423,76 +327,5 @@ class OutputDynamics:
         np.subtract(acc_sw[0:3], acc_st, out=drift[16:19])
         return float(acc_sw[3]), float(acc_sw[4])
 
-    @staticmethod
-    def joint_corrections(
-        out: OutputState, error: np.ndarray, rate_error: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Actuator-joint position and rate changes (10,) that cancel the output errors.
-
-        One Newton step of inverse kinematics with the stance foot fixed: ``δy = J_y N δq_a``
-        (9 × 9 on the nine joints other than the stance toe) solved for ``δy = −error``.
-        """
-        free = out.free_columns
-        JN = out.J @ out.joint_map[:, free]
-        rhs = np.empty((len(error), 2))
-        rhs[:, 0], rhs[:, 1] = error, rate_error
-        sol = np.linalg.solve(JN, -rhs)
-        dq = np.zeros(out.joint_map.shape[1])
-        dv = np.zeros_like(dq)
-        dq[free], dv[free] = sol[:, 0], sol[:, 1]
-        return dq, dv
-
-    @staticmethod
-    def solve_inputs(
-        out: OutputState,
-        ydd_desired: np.ndarray,
-        fixed_index: int,
-        fixed_value: float,
-        reference: np.ndarray | None = None,
-        damping: float = 0.0,
-    ) -> np.ndarray:
-        """Actuator torques (10,) [N·m] giving ``ÿ = ydd_desired`` with one input fixed.
-
-        With ``damping`` λ > 0 the nine free torques minimise
-        ``|A u − r|² + λ² |u − u_ref|²`` instead (damped least squares about ``reference``,
-        default zero): near a singular ``A`` the torques then stay near the reference instead
-        of switching between the limits.
-
-        Args:
-            out: The state's output dynamics.
-            ydd_desired: Desired output accelerations (9,).
-            fixed_index: Actuator index (design order) whose torque is given: the stance toe.
-            fixed_value: Its joint torque [N·m].
-            reference: Torques to stay near when damped (10,) [N·m].
-            damping: λ [(output acceleration unit)/(N·m)].
-        """
-        A_all = out.A
-        n = A_all.shape[1]
-        free = _other_indices(n, fixed_index)
-        rhs = ydd_desired - out.b - A_all[:, fixed_index] * fixed_value
-        A = A_all.take(free, axis=1)
-        u = np.empty(n)
-        if damping > 0.0:
-            if reference is None:
-                u_ref = np.zeros(len(free))
-            else:
-                u_ref = np.asarray(reference, dtype=float).take(free)
-            H = A.T @ A
-            H.flat[:: len(free) + 1] += damping**2
-            _, _, step, info = _gesv(H, A.T @ (rhs - A @ u_ref))
-            solution = u_ref + step
-        else:
-            _, _, solution, info = _gesv(A, rhs)
-        if info != 0:
-            raise np.linalg.LinAlgError("singular output dynamics: no torques give ÿ")
-        u[free] = solution
-        u[fixed_index] = fixed_value
-        return u
-
-
-@cache
-def _other_indices(n: int, index: int) -> np.ndarray:
-    """0 … n−1 without ``index`` (read-only; cached per call signature)."""
-    others = np.array([i for i in range(n) if i != index])
-    others.flags.writeable = False
-    return others
+    joint_corrections = staticmethod(joint_corrections)
+    solve_inputs = staticmethod(solve_inputs)
