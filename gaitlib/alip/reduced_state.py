@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -183,9 +184,9 @@ def _unit(field: str, vector: ArrayLike) -> NDArray[np.float64]:
     return array / norm
 
 
-@dataclass(frozen=True)
-class WorldPlanes:
-    """θ, L, r in the sagittal and lateral planes of world x (forward) and z (up).
+class WorldPlanes(NamedTuple):
+    """θ, L, r in the sagittal and lateral planes of world x (forward) and z (up) (a named
+    tuple: the controller builds one every tick).
 
     Attributes:
         theta_sagittal_rad, L_sagittal, r_sagittal_m: Sagittal plane (normal +y).

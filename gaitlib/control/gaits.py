@@ -17,6 +17,7 @@ import math
 from bisect import bisect_right
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -229,9 +230,8 @@ class Landing:
         )
 
 
-@dataclass(frozen=True)
-class NominalSample:
-    """The gait's nominal values at one phase.
+class NominalSample(NamedTuple):
+    """The gait's nominal values at one phase (a named tuple: built every tick).
 
     Attributes:
         tau: Actuator torques (10,) [N·m].

@@ -31,7 +31,7 @@ def wrap_angle(angle: float) -> float:
 
 def yaw_of(q: np.ndarray) -> float:
     """Yaw of the base quaternion ``q[3:7]`` (x y z w) [rad]."""
-    x, y, z, w = q[3:7]
+    x, y, z, w = q[3:7].tolist()
     return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 

@@ -196,7 +196,7 @@ def test_the_landing_is_the_gaits_end_of_step_by_its_outputs_and_finite_differen
     gait = ControlGait.from_gait(record, record.gait_id, robot, WalkingConfig().ankle.mpc)
     model, data = robot.pinocchio, robot.pinocchio.createData()
     for domain in record.domains:
-        landing = gait.domains[domain.stance.value].landing
+        landing = gait.domains[domain.stance].landing
         outputs = np.asarray(domain.extras["outputs"])
         assert landing.height_m == pytest.approx(outputs[-1, 4], abs=1e-6)
         assert landing.rise_m == pytest.approx(outputs[-1, 7], abs=1e-6)
