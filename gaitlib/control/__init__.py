@@ -1,14 +1,24 @@
 """The runtime controller side of gaitlib. It reads library files and never imports the optimizer.
 
-* :mod:`~gaitlib.control.interface`: the controller protocol and :class:`RobotState`.
-* :mod:`~gaitlib.control.state_map`: measured state → design-model coordinates.
-* :mod:`~gaitlib.control.output_dynamics`: the nine outputs and their constrained dynamics.
-* :mod:`~gaitlib.control.double_support`: the same with both feet down.
-* :mod:`~gaitlib.control.gaits`: what the controller keeps of a library gait; load checks.
-* :mod:`~gaitlib.control.placement`: lateral (table) and sagittal (ALIP) footholds.
-* :mod:`~gaitlib.control.launch`: the weight shift from standing before the first step.
-* :mod:`~gaitlib.control.config`, :mod:`~gaitlib.control.status`: settings and reporting.
-* :mod:`~gaitlib.control.walking`: :class:`WalkingController`, the 2 kHz tick.
+:class:`~gaitlib.control.walking.WalkingController` is an orchestrator over collaborators, one
+concept per module, each with its own settings section of
+:class:`~gaitlib.control.config.WalkingConfig`:
+
+* the robot interface: :mod:`~gaitlib.control.interface` (the protocol, ``RobotState``),
+  :mod:`~gaitlib.control.state_map` (the robot's conventions ↔ the design model);
+* the dynamics: :mod:`~gaitlib.control.output_dynamics` (NumPy reference),
+  :mod:`~gaitlib.control.compiled` and :mod:`~gaitlib.control.compiled_double_support`
+  (compiled C kernels), :mod:`~gaitlib.control.output_state`,
+  :mod:`~gaitlib.control.output_inversion`, :mod:`~gaitlib.control.double_support`;
+* the gaits: :mod:`~gaitlib.control.gaits`, :mod:`~gaitlib.control.gait_selection`,
+  :mod:`~gaitlib.control.table_cache`;
+* the decisions of a tick: :mod:`~gaitlib.control.touchdown`, :mod:`~gaitlib.control.incline`,
+  :mod:`~gaitlib.control.speed_tracking`, :mod:`~gaitlib.control.surface_watch`,
+  :mod:`~gaitlib.control.heading`, :mod:`~gaitlib.control.step_targets`,
+  :mod:`~gaitlib.control.placement`, :mod:`~gaitlib.control.ankle`,
+  :mod:`~gaitlib.control.tracking`, :mod:`~gaitlib.control.launch`;
+* settings and reporting: :mod:`~gaitlib.control.settings`, :mod:`~gaitlib.control.config`,
+  :mod:`~gaitlib.control.status`.
 
 Usage and measured behaviour: ``docs/controller.md``.
 
