@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from gaitlib.model.cassie import CassieModel, euler_from_rotation
+from gaitlib.side import SIDES
 
 __all__ = ["DoubleSupportDynamics"]
 
@@ -39,10 +40,9 @@ class DoubleSupportDynamics:
         self.nv = self.model.nv
         self.actuator_indices = np.asarray(robot.actuator_indices, dtype=int)
         self._feet = [
-            self.model.getFrameId(robot.description.contact(side).frame)
-            for side in ("left", "right")
+            self.model.getFrameId(robot.description.contact(side.value).frame) for side in SIDES
         ]
-        self._shin = [robot.index(f"{side}-shin") for side in ("left", "right")]
+        self._shin = [robot.index(side.joint("shin")) for side in SIDES]
         self._closures = [
             (self.model.getFrameId(c.frame_a), self.model.getFrameId(c.frame_b))
             for c in robot.description.closures

@@ -43,7 +43,7 @@ from gaitlib.control.output_state import OutputState, StanceJointMap
 from gaitlib.errors import ModelError
 from gaitlib.model.cassie import CassieModel
 from gaitlib.model.outputs import N_OUTPUTS, OUTPUT_NAMES
-from gaitlib.side import Side
+from gaitlib.side import SIDES, Side
 
 __all__ = ["N_OUTPUTS", "OUTPUT_NAMES", "OutputDynamics", "OutputState", "StanceJointMap"]
 
@@ -64,9 +64,9 @@ _STANCE_LOCAL_ROWS = np.array([3, 0, 1, 2, 4, 5])  # frame Jacobian rows into W[
 class _Side:
     """Frame ids, coordinate indices and constant matrix entries of one stance foot."""
 
-    def __init__(self, owner: OutputDynamics, robot: CassieModel, stance: str) -> None:
+    def __init__(self, owner: OutputDynamics, robot: CassieModel, stance: Side) -> None:
         nv, act = owner.nv, owner.actuator_indices
-        swing = "left" if stance == "right" else "right"
+        swing = stance.other
         self.stance_frame = owner._contact[stance]
         self.swing_frame = owner._contact[swing]
         # Toe and heel points in their contact frame (same body): z = p_z + R[2] @ offsets.
@@ -74,7 +74,7 @@ class _Side:
         self.swing_sole = owner._sole_offsets[swing]
         self.stance_yaw_q = owner._hip_yaw[stance] + 1
         self.swing_yaw_q = owner._hip_yaw[swing] + 1
-        toe = robot.index(f"{stance}-foot")
+        toe = robot.index(stance.joint("foot"))
         self.joint_map = StanceJointMap(nv, act, toe)
         # The tick's Jacobian rows W (layout at the top of the module), constant entries set.
         rows = np.zeros((20, nv))
@@ -100,36 +100,28 @@ class OutputDynamics:
         self.nv = self.model.nv
         self.actuator_indices = np.asarray(robot.actuator_indices, dtype=int)
         self._zero = np.zeros(self.nv)
-        self._contact = {
-            side: self.model.getFrameId(robot.description.contact(side).frame)
-            for side in ("left", "right")
-        }
+        contacts = {side: robot.description.contact(side.value) for side in SIDES}
+        self._contact = {side: self.model.getFrameId(c.frame) for side, c in contacts.items()}
         self._sole = {
-            side: tuple(
-                self.model.getFrameId(name)
-                for name in (
-                    robot.description.contact(side).toe_frame,
-                    robot.description.contact(side).heel_frame,
-                )
-            )
-            for side in ("left", "right")
+            side: (self.model.getFrameId(c.toe_frame), self.model.getFrameId(c.heel_frame))
+            for side, c in contacts.items()
         }
-        self._sole_offsets = {side: self._sole_points(side) for side in ("left", "right")}
-        self._hip_yaw = {side: robot.index(f"{side}-hip-yaw") for side in ("left", "right")}
-        self._shin = [robot.index(f"{side}-shin") for side in ("left", "right")]
+        self._sole_offsets = {side: self._sole_points(side) for side in SIDES}
+        self._hip_yaw = {side: robot.index(side.joint("hip-yaw")) for side in SIDES}
+        self._shin = [robot.index(side.joint("shin")) for side in SIDES]
         self._closures = [
             (self.model.getFrameId(c.frame_a), self.model.getFrameId(c.frame_b))
             for c in robot.description.closures
         ]
-        self._sides = {side: _Side(self, robot, side) for side in ("left", "right")}
-        self._sides.update({Side(k): v for k, v in list(self._sides.items())})  # Side or str
+        self._sides = {side: _Side(self, robot, side) for side in SIDES}
+        self._sides.update({side.value: self._sides[side] for side in SIDES})  # Side or str
         # [B | −h] (nv × (n_u + 1)): the actuator selection and a column for the bias forces.
         n_u = len(self.actuator_indices)
         self._inputs = np.zeros((self.nv, n_u + 1))
         self._inputs[self.actuator_indices, np.arange(n_u)] = 1.0
         self._minv_symmetric = self._check_minverse_symmetric()
 
-    def _sole_points(self, side: str) -> np.ndarray:
+    def _sole_points(self, side: Side) -> np.ndarray:
         """Toe and heel points (columns, 3 × 2) in ``side``'s contact frame [m]."""
         frames = self.model.frames
         contact = frames[self._contact[side]]
@@ -150,14 +142,14 @@ class OutputDynamics:
         Minv = pin.computeMinverse(self.model, self.model.createData(), pin.neutral(self.model))
         return bool(np.array_equal(Minv, Minv.T))
 
-    def frame_point(self, side: str) -> int:
+    def frame_point(self, side: Side | str) -> int:
         """Pinocchio frame id of ``side``'s contact frame."""
-        return self._contact[side]
+        return self._contact[Side.of(side)]
 
     def evaluate(
         self, q: np.ndarray, v: np.ndarray, stance: Side | str, dynamics: bool = True
     ) -> OutputState:
-        """Outputs, rates and ``ÿ = A u + b`` with ``stance`` (``"left"``/``"right"``) down.
+        """Outputs, rates and ``ÿ = A u + b`` with ``stance`` (a :class:`Side` or its value) down.
 
         With ``dynamics=False`` the mass matrix is not formed and ``A``, ``b`` are ``None``
         (what the joint-PD tracking needs, at about half the cost).

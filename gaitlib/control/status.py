@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gaitlib.control.output_dynamics import OUTPUT_NAMES
+from gaitlib.side import Side
 
 __all__ = ["ControllerStatus"]
 
@@ -18,7 +19,7 @@ class ControllerStatus:
     Attributes:
         time_s: Time of the last tick [s].
         gait_id: Gait in use.
-        stance: ``"left"`` or ``"right"``.
+        stance: The stance foot.
         phase: Phase s of the current step [-].
         steps: Steps taken (touchdowns and forced step ends).
         incline_estimate_deg: Filtered incline under the stance foot [deg].
@@ -48,7 +49,7 @@ class ControllerStatus:
 
     time_s: float = 0.0
     gait_id: str = ""
-    stance: str = "right"
+    stance: Side = Side.RIGHT
     phase: float = 0.0
     steps: int = 0
     incline_estimate_deg: float = 0.0
