@@ -17,7 +17,7 @@ joint-side torque = ``gear · motor torque``. The pelvis is either one free join
 :func:`agility_conventions` returns Agility's conventions, read from ``agility_cassie.toml``
 next to this module. That file is *derived*, never typed in: :func:`gaitlib.robot.derive.
 derive_conventions` matches the body frames of Agility's MJCF against gaitlib's model and
-:func:`gaitlib.robot.derive.write_conventions` writes it (see docs/simulation.md).
+:func:`gaitlib.sim.model.write_conventions` writes it (see docs/simulation.md).
 
 This module needs only NumPy: the controller imports it.
 """
@@ -261,7 +261,7 @@ class RobotConventions:
     def to_toml(self) -> str:
         """The conventions as TOML text (deterministic)."""
         lines = [
-            "# Derived by gaitlib.robot.derive.write_conventions: do not edit by hand.",
+            "# Derived by gaitlib.sim.model.write_conventions: do not edit by hand.",
             "# q_robot = sign * q_design + offset_rad; motor angle = gear * q_robot.",
             f'schema = "{SCHEMA}"',
             f"schema_version = {SCHEMA_VERSION}",

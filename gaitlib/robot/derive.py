@@ -16,7 +16,6 @@ controller never imports it (it reads the derived file through :mod:`gaitlib.rob
 from __future__ import annotations
 
 import hashlib
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,7 +24,6 @@ import numpy as np
 
 from gaitlib.errors import ModelError
 from gaitlib.robot.conventions import (
-    AGILITY_CONVENTIONS_FILE,
     BallConvention,
     JointConvention,
     MotorConvention,
@@ -33,7 +31,7 @@ from gaitlib.robot.conventions import (
     RobotConventions,
 )
 
-__all__ = ["FrameAgreement", "derive_conventions", "pelvis_joint", "write_conventions"]
+__all__ = ["FrameAgreement", "derive_conventions", "pelvis_joint"]
 
 _AXIS_DOT_MIN = 0.99  # |cos| of the angle between two axes called the same (8°)
 _SNAP_RAD = 1e-12  # offsets this small are zero (a model matched against itself)
@@ -224,32 +222,3 @@ def source_record(path: Path) -> str:
     """``name sha256=…`` of a file, as the conventions record their source."""
     digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
     return f"{Path(path).name} sha256={digest}"
-
-
-def write_conventions(
-    robot_mjcf: Path | str,
-    out: Path | str = AGILITY_CONVENTIONS_FILE,
-    name: str = "agility-cassie",
-    origin: str = "",
-) -> tuple[RobotConventions, FrameAgreement]:
-    """Derive the conventions of the MJCF ``robot_mjcf`` against gaitlib's model and write them
-    to ``out`` (default: the stored Agility conventions), atomically. ``origin`` (where the
-    file was published) is recorded before its name and SHA-256.
-
-    Raises:
-        ModelError: the file cannot be loaded or matched.
-    """
-    from gaitlib.sim.model import design_kinematics, load_mujoco_model
-
-    cassie = load_mujoco_model(robot_mjcf)
-    conventions, agreement = derive_conventions(
-        design_kinematics(),
-        cassie.model,
-        name,
-        " ".join(filter(None, (origin, source_record(Path(robot_mjcf))))),
-    )
-    out = Path(out)
-    tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(conventions.to_toml(), encoding="utf-8")
-    os.replace(tmp, out)
-    return conventions, agreement

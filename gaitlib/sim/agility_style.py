@@ -85,10 +85,10 @@ def write_agility_style_mjcf(
     root = ET.fromstring((generated_model_dir() / MJCF_FILE).read_text(encoding="utf-8"))
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    compiler = root.find("compiler")
-    compiler.set("angle", "degree")
     meshdir = cassie_description_dir() / "meshes" if meshes else out_dir / MISSING_MESHES
-    compiler.set("meshdir", str(meshdir))
+    for compiler in root.iter("compiler"):  # the model folder's file has two (one: meshdir)
+        compiler.set("angle", "degree")
+        compiler.set("meshdir", str(meshdir))
     default = root.find("default")
     default.insert(0, ET.Element("joint", {"limited": "true"}))
     for joint in root.iter("joint"):

@@ -25,6 +25,7 @@ contact points) when the file has none: the standing pose and the standing contr
 from __future__ import annotations
 
 import hashlib
+import os
 import warnings
 from dataclasses import dataclass
 from functools import cache
@@ -35,8 +36,8 @@ import numpy as np
 
 from gaitlib.errors import ModelError
 from gaitlib.model.source import cassie_description_dir, generated_model_dir
-from gaitlib.robot.conventions import PelvisJoint, RobotConventions
-from gaitlib.robot.derive import FrameAgreement, derive_conventions, pelvis_joint
+from gaitlib.robot.conventions import AGILITY_CONVENTIONS_FILE, PelvisJoint, RobotConventions
+from gaitlib.robot.derive import FrameAgreement, derive_conventions, pelvis_joint, source_record
 from gaitlib.sim.names import JOINT_NAMES, MOTOR_NAMES, PELVIS_BODY, SIDES
 from gaitlib.sim.pose import project_onto_equalities, standing_from_design
 
@@ -363,3 +364,30 @@ def load_mujoco_model(mjcf: Path | str | None = None) -> MujocoCassie:
         spec.meshdir = str(meshdir)
     _strip_missing_assets(spec, path.resolve().parent, path)
     return MujocoCassie(path, mjcf is None, spec)
+
+
+def write_conventions(
+    robot_mjcf: Path | str,
+    out: Path | str = AGILITY_CONVENTIONS_FILE,
+    name: str = "agility-cassie",
+    origin: str = "",
+) -> tuple[RobotConventions, FrameAgreement]:
+    """Derive the conventions of the MJCF ``robot_mjcf`` against gaitlib's model and write them
+    to ``out`` (default: the stored Agility conventions), atomically. ``origin`` (where the
+    file was published) is recorded before its name and SHA-256.
+
+    Raises:
+        ModelError: the file cannot be loaded or matched.
+    """
+    cassie = load_mujoco_model(robot_mjcf)
+    conventions, agreement = derive_conventions(
+        design_kinematics(),
+        cassie.model,
+        name,
+        " ".join(filter(None, (origin, source_record(Path(robot_mjcf))))),
+    )
+    out = Path(out)
+    tmp = out.with_name(out.name + ".tmp")
+    tmp.write_text(conventions.to_toml(), encoding="utf-8")
+    os.replace(tmp, out)
+    return conventions, agreement

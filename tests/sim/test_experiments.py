@@ -80,7 +80,7 @@ def test_the_paper_rows_run_the_paper_files_at_both_frictions_beside_ours():
     assert all(e.controller in CONTROLLER_OPTIONS for e in PAPER_EXPERIMENTS)
     incline = [e for e in paper if "0_20_0" in e.scenario and "mu" not in e.scenario]
     assert {e.controller for e in incline} == {"paper 0.5 m/s gaits", "paper bands"}
-    assert CONTROLLER_OPTIONS["paper 0.5 m/s gaits"]["select_by_speed"] is False
+    assert CONTROLLER_OPTIONS["paper 0.5 m/s gaits"]["gait_selection"]["select_by_speed"] is False
     assert sum("_mu0.6" in e.scenario for e in paper) == 10
 
 
