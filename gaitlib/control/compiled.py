@@ -380,12 +380,24 @@ def make_output_dynamics(
     Raises:
         KernelBuildError: ``compiled=True`` and the kernels cannot be built or loaded.
     """
+    return choose_path(
+        compiled,
+        lambda: CompiledOutputDynamics.load(robot, folder),
+        lambda: OutputDynamics(robot),
+        "output dynamics",
+    )
+
+
+def choose_path(compiled: bool | None, load_compiled, build_numpy, what: str):
+    """The compiled object from ``load_compiled()``, or the NumPy one from ``build_numpy()``:
+    ``compiled`` False → NumPy; True → compiled or :class:`KernelBuildError`; None → compiled,
+    else NumPy with one warning naming ``what``."""
     if compiled is False:
-        return OutputDynamics(robot)
+        return build_numpy()
     try:
-        return CompiledOutputDynamics.load(robot, folder)
+        return load_compiled()
     except KernelBuildError as err:
         if compiled:
             raise
-        warnings.warn(f"{err}; using the NumPy output dynamics", RuntimeWarning, stacklevel=2)
-        return OutputDynamics(robot)
+        warnings.warn(f"{err}; using the NumPy {what}", RuntimeWarning, stacklevel=3)
+        return build_numpy()

@@ -10,12 +10,17 @@
 from __future__ import annotations
 
 import ctypes
-import warnings
 from pathlib import Path
 
 import numpy as np
 
-from gaitlib.control.compiled import OPT_LEVEL, Kernel, KernelBuildError, cached_or_built
+from gaitlib.control.compiled import (
+    OPT_LEVEL,
+    Kernel,
+    KernelBuildError,
+    cached_or_built,
+    choose_path,
+)
 from gaitlib.control.double_support import DoubleSupportDynamics
 from gaitlib.model.cassie import CassieModel
 
@@ -79,12 +84,9 @@ def make_double_support_dynamics(
     """The double-support dynamics for the launch: compiled if possible (as
     :func:`gaitlib.control.compiled.make_output_dynamics`: ``None`` falls back with one
     warning, ``True`` raises :class:`KernelBuildError`, ``False`` is NumPy)."""
-    if compiled is False:
-        return DoubleSupportDynamics(robot)
-    try:
-        return CompiledDoubleSupportDynamics.load(robot, folder)
-    except KernelBuildError as err:
-        if compiled:
-            raise
-        warnings.warn(f"{err}; using the NumPy double-support dynamics", RuntimeWarning, 2)
-        return DoubleSupportDynamics(robot)
+    return choose_path(
+        compiled,
+        lambda: CompiledDoubleSupportDynamics.load(robot, folder),
+        lambda: DoubleSupportDynamics(robot),
+        "double-support dynamics",
+    )

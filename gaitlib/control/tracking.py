@@ -26,10 +26,10 @@ from gaitlib.control.output_dynamics import N_OUTPUTS, OutputState
 from gaitlib.model.cassie import CassieModel, standing_configuration
 from gaitlib.side import SIDES, Side
 
-__all__ = ["Kernel", "OutputTracker", "RigidLegs", "Tracking", "TrackingConfig"]
+__all__ = ["DynamicsPath", "OutputTracker", "RigidLegs", "Tracking", "TrackingConfig"]
 
 
-class Kernel(enum.Enum):
+class DynamicsPath(enum.Enum):
     """Where the output dynamics are evaluated (:mod:`gaitlib.control.compiled`)."""
 
     AUTO = "auto"
@@ -42,7 +42,9 @@ class Kernel(enum.Enum):
     @property
     def compiled(self) -> bool | None:
         """The ``compiled`` argument of :func:`~gaitlib.control.compiled.make_output_dynamics`."""
-        return {Kernel.AUTO: None, Kernel.COMPILED: True, Kernel.NUMPY: False}[self]
+        return {DynamicsPath.AUTO: None, DynamicsPath.COMPILED: True, DynamicsPath.NUMPY: False}[
+            self
+        ]
 
 
 class Tracking(enum.Enum):
@@ -69,7 +71,9 @@ class TrackingConfig:
     SECTION: ClassVar[str] = "tracking"
 
     law: Tracking = s.choice(Tracking.OUTPUT_LINEARIZATION, "how outputs become torques")
-    kernel: Kernel = s.choice(Kernel.AUTO, "compiled C kernels or the NumPy reference path")
+    kernel: DynamicsPath = s.choice(
+        DynamicsPath.AUTO, "the output dynamics from compiled C kernels or NumPy"
+    )
     kp_per_s2: tuple[float, ...] = s.numbers(
         _KP, "output stiffness: ÿ_cmd = ÿ_d − kp e − kd ė [1/s²]", length=N_OUTPUTS, low=0.0
     )
