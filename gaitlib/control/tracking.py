@@ -42,9 +42,9 @@ class DynamicsPath(enum.Enum):
     @property
     def compiled(self) -> bool | None:
         """The ``compiled`` argument of :func:`~gaitlib.control.compiled.make_output_dynamics`."""
-        return {DynamicsPath.AUTO: None, DynamicsPath.COMPILED: True, DynamicsPath.NUMPY: False}[
-            self
-        ]
+        if self is DynamicsPath.AUTO:
+            return None
+        return self is DynamicsPath.COMPILED
 
 
 class Tracking(enum.Enum):
