@@ -357,10 +357,7 @@ class CompiledOutputDynamics:
         b[:] = out.b
         ydd[:] = ydd_desired
         fixed[0] = fixed_value
-        if reference is None:
-            ref[:] = 0.0
-        else:
-            ref[:] = reference
+        ref[:] = 0.0 if reference is None else reference
         lam[0] = damping
         return kernel()  # AᵀA + λ²I is positive definite: no singular case
 
@@ -380,12 +377,8 @@ def make_output_dynamics(
     Raises:
         KernelBuildError: ``compiled=True`` and the kernels cannot be built or loaded.
     """
-    return choose_path(
-        compiled,
-        lambda: CompiledOutputDynamics.load(robot, folder),
-        lambda: OutputDynamics(robot),
-        "output dynamics",
-    )
+    load = lambda: CompiledOutputDynamics.load(robot, folder)  # noqa: E731
+    return choose_path(compiled, load, lambda: OutputDynamics(robot), "output dynamics")
 
 
 def choose_path(compiled: bool | None, load_compiled, build_numpy, what: str):
