@@ -212,7 +212,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         raise RefusedInputError(
             f"--controller {controller} takes no gait library; leave --library out"
         )
-    mjcf = checks.input_file(args.mjcf, "--mjcf") if args.mjcf else None
+    mjcf = _mjcf_input(args.mjcf)
     out_dir = checks.output_dir(args.out_dir, "--out-dir")
 
     from gaitlib.progress import progress_enabled, simulation_bar, with_progress
@@ -361,6 +361,8 @@ def _cmd_experiments(args: argparse.Namespace) -> int:
             f"--only: unknown experiment {', '.join(unknown)}; choose from {', '.join(known)}"
         )
     library, _ = _library(args.library)
+    mjcf = _mjcf_input(args.mjcf)
+    scenario_dir = _experiment_scenarios(args.scenarios, args.only)
     out_dir = checks.output_dir(args.out_dir, "--out-dir")
 
     from gaitlib.progress import ScenarioProgress, progress_enabled
@@ -382,10 +384,47 @@ def _cmd_experiments(args: argparse.Namespace) -> int:
             seed=args.seed,
             pushes=args.pushes,
             workers=args.workers,
+            mjcf=mjcf,
+            scenario_dir=scenario_dir,
             log=log,
         )
     print(f"{sum(r.passed for r in rows)} of {len(rows)} pass; summary in {out_dir}/summary.md")
     return EXIT_OK if all(r.passed for r in rows) else EXIT_FAILURE
+
+
+def _mjcf_input(mjcf: str | None) -> Path | None:
+    """``--mjcf``: a file that loads as an Agility-style Cassie (refused before any work)."""
+    if mjcf is None:
+        return None
+    path = checks.input_file(mjcf, "--mjcf").resolve()
+    import contextlib
+    import tempfile
+
+    from gaitlib.sim.model import load_mujoco_model
+
+    # MuJoCo writes MUJOCO_LOG.TXT into the working directory when a file does not parse.
+    with tempfile.TemporaryDirectory() as scratch, contextlib.chdir(scratch):
+        try:
+            load_mujoco_model(path)
+        except GaitlibError as err:
+            raise RefusedInputError(f"--mjcf: {err}") from None
+    return path
+
+
+def _experiment_scenarios(folder: str | None, only) -> Path | None:
+    """``--scenarios DIR``: a folder holding every chosen row's scenario file."""
+    if folder is None:
+        return None
+    from gaitlib.sim.experiments import PAPER_EXPERIMENTS
+
+    path = Path(folder)
+    if not path.is_dir():
+        raise RefusedInputError(f"--scenarios: {path} is not a folder")
+    rows = [e for e in PAPER_EXPERIMENTS if not only or e.name in only]
+    missing = [f"{e.scenario}.toml" for e in rows if not (path / f"{e.scenario}.toml").is_file()]
+    if missing:
+        raise RefusedInputError(f"--scenarios: {path} lacks {', '.join(missing[:5])}")
+    return path
 
 
 def build_parser() -> argparse.ArgumentParser:

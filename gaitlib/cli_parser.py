@@ -195,6 +195,7 @@ def build_parser(commands: ModuleType) -> argparse.ArgumentParser:
              "run the paper's scenarios with the walking controller",
              "One folder per scenario and summary.md / summary.json in --out-dir.",
              "gaitlib experiments --only walkway_0.5mps --out-dir results\n"
+             "gaitlib experiments --only treadmill_flat_0.5mps --mjcf my_cassie.xml\n"
              "gaitlib experiments --workers 2 --pushes")  # fmt: skip
     p.add_argument("--library", default="walking", help="gait library (shipped name or file)")
     p.add_argument("--workers", type=integer_from(1), default=1, help="scenarios at once")
@@ -202,6 +203,10 @@ def build_parser(commands: ModuleType) -> argparse.ArgumentParser:
     p.add_argument("--only", nargs="+", metavar="NAME", help="scenario names (default: all)")
     p.add_argument("--seed", type=integer_from(0), default=0, help="noise seed")
     p.add_argument("--pushes", action="store_true", help="also bisect the largest survived push")
+    p.add_argument("--mjcf", metavar="FILE", help="your own Agility-style MJCF instead of ours")
+    p.add_argument("--scenarios", metavar="DIR",
+                   help="read the rows' scenario files from DIR (same names) instead of the "
+                   "shipped ones")  # fmt: skip
     _quiet(p)
 
     model = sub.add_parser("model", help="inspect or regenerate the robot model",

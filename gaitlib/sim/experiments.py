@@ -291,7 +291,7 @@ def run_experiments(
         rows.append(row)
         verdict = "pass" if row.passed else "FAIL " + ", ".join(row.reasons)
         log(f"[{i}/{len(chosen)}] {e.name}: {verdict}")
-    _write_summary(out_dir, rows, library, seed)  # kept if the push sweep fails
+    _write_summary(out_dir, rows, library, seed, mjcf=mjcf)  # kept if the push sweep fails
     if pushes:
         sweep = largest_survived_push(
             load_scenario(folder / f"{PUSH_SCENARIO}.toml"),
@@ -303,7 +303,7 @@ def run_experiments(
             log=log,
         )
         write_text_atomic(out_dir / "push_sweep.json", json.dumps(sweep.to_dict(), indent=2))
-        _write_summary(out_dir, rows, library, seed, sweep)
+        _write_summary(out_dir, rows, library, seed, sweep, mjcf=mjcf)
     return rows
 
 
@@ -352,11 +352,18 @@ def _versions() -> str:
 
 
 def _write_summary(
-    out_dir: Path, rows: list[ExperimentRow], library, seed: int, sweep: PushSweep | None = None
+    out_dir: Path,
+    rows: list[ExperimentRow],
+    library,
+    seed: int,
+    sweep: PushSweep | None = None,
+    mjcf: Path | str | None = None,
 ) -> None:
+    robot = "gaitlib's generated Cassie" if mjcf is None else f"the MJCF `{mjcf}`"
     lines = [
         "# Experiments: the walking controller on the paper's protocols and on ours",
         "",
+        f"Robot model: {robot}. "
         f"Library `{library}`, seed {seed}, one run per row. Pass: every criterion of "
         "`gaitlib.sim.criteria` holds: no fall (pelvis ≥ 0.55 m above the surface, tilt ≤ 40°, "
         "only the feet touch), on the course (never off the belt or walkway, never back), per-step "

@@ -74,6 +74,11 @@ BAD_INPUTS = [
     ("experiments-only", ["experiments", "--only", "bogus"]),
     ("experiments-library", ["experiments", "--library", "no_such_library"]),
     ("experiments-out-dir", ["experiments", "--out-dir", "a_file"]),
+    ("experiments-mjcf-missing", ["experiments", "--mjcf", "no_such.xml"]),
+    ("simulate-mjcf-not-mjcf", ["simulate", "standing_flat", "--mjcf", "a_file"]),
+    ("experiments-mjcf-not-mjcf", ["experiments", "--mjcf", "a_file"]),
+    ("experiments-scenarios-missing", ["experiments", "--scenarios", "no_such_folder"]),
+    ("experiments-scenarios-lacking", ["experiments", "--scenarios", "."]),
     ("model-convert-out-dir", ["model", "convert", "--out-dir", "a_file"]),
     ("model-convert-into-package", ["model", "convert", "--out-dir", "PACKAGE/_models/x"]),
 ]

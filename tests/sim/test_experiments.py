@@ -135,3 +135,13 @@ def test_the_push_sweep_adds_a_table_of_survived_and_fallen_forces_per_direction
     assert "| left (+y) | 400 | none ≤ 400 | 80 |" in summary
     stored = json.loads((tmp_path / "push_sweep.json").read_text())
     assert stored["push_time_s"] == 8.115 and stored["directions"][0]["smallest_fallen_N"] == 137.5
+
+
+def test_the_summary_says_which_robot_model_ran(tmp_path):
+    """gaitlib's generated Cassie by default, else the MJCF file given (``--mjcf``)."""
+    from gaitlib.sim.experiments import _write_summary
+
+    _write_summary(tmp_path, [], "walking.h5", 0)
+    assert "Robot model: gaitlib's generated Cassie" in (tmp_path / "summary.md").read_text()
+    _write_summary(tmp_path, [], "walking.h5", 0, mjcf="agility/cassie.xml")
+    assert "Robot model: the MJCF `agility/cassie.xml`" in (tmp_path / "summary.md").read_text()
