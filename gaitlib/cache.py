@@ -11,23 +11,50 @@ from __future__ import annotations
 
 import hashlib
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
-__all__ = ["cache_dir", "digest", "write_atomic"]
+__all__ = ["cache_dir", "cache_root", "clear", "digest", "entries", "write_atomic"]
+
+
+def cache_root() -> Path:
+    """The cache folder (not created): ``$GAITLIB_CACHE_DIR``, else ``$XDG_CACHE_HOME/gaitlib``,
+    else ``~/.cache/gaitlib``."""
+    root = os.environ.get("GAITLIB_CACHE_DIR")
+    if root:
+        return Path(root)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "gaitlib"
 
 
 def cache_dir(kind: str) -> Path:
     """The cache folder for entries of ``kind`` (created)."""
-    root = os.environ.get("GAITLIB_CACHE_DIR")
-    if root:
-        base = Path(root)
-    else:
-        xdg = os.environ.get("XDG_CACHE_HOME")
-        base = (Path(xdg) if xdg else Path.home() / ".cache") / "gaitlib"
-    folder = base / kind
+    folder = cache_root() / kind
     folder.mkdir(parents=True, exist_ok=True)
     return folder
+
+
+def entries() -> dict[str, tuple[int, int]]:
+    """Per kind of entry: (files, bytes) under :func:`cache_root` (empty if there is none)."""
+    root = cache_root()
+    if not root.is_dir():
+        return {}
+    out = {}
+    for folder in sorted(p for p in root.iterdir() if p.is_dir()):
+        files = [f for f in folder.rglob("*") if f.is_file()]
+        out[folder.name] = (len(files), sum(f.stat().st_size for f in files))
+    return out
+
+
+def clear() -> int:
+    """Delete every entry (the whole cache folder); returns the bytes freed."""
+    root = cache_root()
+    if not root.is_dir():
+        return 0
+    freed = sum(f.stat().st_size for f in root.rglob("*") if f.is_file())
+    shutil.rmtree(root)
+    return freed
 
 
 def digest(*parts: bytes | str) -> str:

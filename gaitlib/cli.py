@@ -89,6 +89,21 @@ def _cmd_list(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_cache(args: argparse.Namespace) -> int:
+    from gaitlib import cache
+
+    root = cache.cache_root()
+    if args.action == "clear":
+        freed = cache.clear()
+        print(f"cleared {root} ({freed / 1e6:.1f} MB)")
+        return EXIT_OK
+    kinds = cache.entries()
+    print(f"cache {root}" + ("" if kinds else " (empty)"))
+    for kind, (files, size) in kinds.items():
+        print(f"  {kind:<18}{files:>6} files {size / 1e6:>9.1f} MB")
+    return EXIT_OK
+
+
 def _cmd_model_info(args: argparse.Namespace) -> int:
     from gaitlib.model.cassie import load_cassie, standing_configuration
 

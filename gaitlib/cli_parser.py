@@ -110,6 +110,13 @@ def build_parser(commands: ModuleType) -> argparse.ArgumentParser:
     p.add_argument("kind", choices=LIST_KINDS, help="what to list")
     p.add_argument("--paths", action="store_true", help="also print where each file is")
 
+    p = _sub(sub, "cache", c._cmd_cache, "show or clear the user cache (compiled kernels, tables)",
+             "What gaitlib rebuilds when it is missing: the controller's compiled kernels and the\n"
+             "foot-placement tables of interpolated gaits ($GAITLIB_CACHE_DIR, else\n"
+             "$XDG_CACHE_HOME/gaitlib, else ~/.cache/gaitlib). Clearing it is always safe.",
+             "gaitlib cache info\ngaitlib cache clear")  # fmt: skip
+    p.add_argument("action", choices=("info", "clear"), help="what to do")
+
     p = _sub(sub, "generate", c._cmd_generate,
              "optimize one periodic gait and write it to a library file",
              "IPOPT's log is shown unless --quiet; only a gait that passes the independent\n"

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gaitlib.cache import cache_root
 from gaitlib.control.output_dynamics import OutputDynamics, OutputState, StanceJointMap
 from gaitlib.errors import GaitlibError
 from gaitlib.model.cassie import CassieModel
@@ -66,11 +67,8 @@ class KernelBuildError(GaitlibError):
 
 
 def cache_dir() -> Path:
-    """``$GAITLIB_CACHE_DIR``, else ``$XDG_CACHE_HOME/gaitlib``, else ``~/.cache/gaitlib``."""
-    if os.environ.get("GAITLIB_CACHE_DIR"):
-        return Path(os.environ["GAITLIB_CACHE_DIR"])
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "gaitlib"
+    """The kernels' folder of the user cache (:func:`gaitlib.cache.cache_root`, not created)."""
+    return cache_root() / "kernels"
 
 
 def find_compiler() -> str | None:

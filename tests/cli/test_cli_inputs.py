@@ -32,6 +32,7 @@ speed_mps = [0.5]
 # (id, argv); files named "a_file" and "huge.toml" exist in the working directory.
 BAD_INPUTS = [
     ("list-kind", ["list", "gaits"]),
+    ("cache-action", ["cache", "empty"]),
     ("generate-gait-id", ["generate", "--gait", "bad/id"]),
     ("generate-out-missing-folder", ["generate", "--out", "missing/x.h5"]),
     ("generate-out-unwritable", ["generate", "--out", "/proc/x.h5"]),
