@@ -9,7 +9,8 @@ robot's 2 kHz loop: 500 µs per tick for everything.
 Each tick is also timed in thread CPU time (``time.thread_time``): on a shared machine the wall
 time's p99 is set by the scheduler (a tick preempted for a time slice takes ~4 ms), the CPU
 time's by the code. ``--parts`` also times the tick's parts (state map, output dynamics, torque
-solve, MPC, ...) by wrapping them, which adds ~0.5 µs per wrapped call.
+solve, MPC, ...) and the simulator's side of a step (``mj_step``, reading the state, applying
+the torques, the criteria recorder) by wrapping them, which adds ~0.5 µs per wrapped call.
 
 Usage::
 
@@ -27,14 +28,19 @@ import tempfile
 import time
 from collections import defaultdict
 from pathlib import Path
+from types import ModuleType
 
+import mujoco
 import numpy as np
 
 from gaitlib.alip.mpc import AnkleTorqueMPC
 from gaitlib.control.gaits import ControlDomain
 from gaitlib.control.walking import WalkingController
+from gaitlib.sim.recording import CriteriaRecorder
+from gaitlib.sim.robot_io import RobotIO
 from gaitlib.sim.runner import run_scenario
 from gaitlib.sim.scenario import load_scenario
+from gaitlib.sim.world import World
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -129,7 +135,9 @@ def main() -> None:
         print(row)
     if parts is not None:
         parts.report(len(every[0]))
-    print(f"\nreal-time factor (simulation + control): {metrics['real_time_factor']:.2f}")
+    per_step_us = 1e6 * metrics["wall_time_s"] / max(len(every[0]), 1)
+    print(f"\nwall time per simulated step (everything): {per_step_us:.1f} µs")
+    print(f"real-time factor (simulation + control): {metrics['real_time_factor']:.2f}")
     print("budget: 500 µs per tick (2 kHz), aim 200 µs")
     print(
         json.dumps(
@@ -171,9 +179,17 @@ class time_parts:  # noqa: N801 (used like a function; restore() undoes it)
         self._wrap(controller._curves.__class__, "at", "step targets (at)")
         self._wrap(AnkleTorqueMPC, "solve", "MPC solve")
         self._wrap(controller.double_support, "evaluate", "double-support dynamics")
+        # The simulator's side of each 0.5 ms step (per step, not per tick of the controller).
+        self._wrap(mujoco, "mj_step", "sim: mj_step")
+        self._wrap(RobotIO, "read", "sim: RobotIO.read")
+        self._wrap(RobotIO, "apply", "sim: RobotIO.apply")
+        self._wrap(CriteriaRecorder, "contacts", "sim: recorder contacts")
+        self._wrap(CriteriaRecorder, "sample", "sim: recorder sample")
+        self._wrap(World, "surface_height_under", "sim: surface under the robot")
+        self._wrap(World, "drive", "sim: drive the surfaces")
 
     def _wrap(self, owner, name: str, label: str, static: bool = False) -> None:
-        original = owner.__dict__.get(name) if isinstance(owner, type) else None
+        original = owner.__dict__.get(name) if isinstance(owner, type | ModuleType) else None
         function = getattr(owner, name)
         record = self.samples[label]
 
@@ -184,7 +200,7 @@ class time_parts:  # noqa: N801 (used like a function; restore() undoes it)
             return result
 
         setattr(owner, name, staticmethod(timed) if static else timed)
-        if isinstance(owner, type):
+        if isinstance(owner, type | ModuleType):
             self._undo.append(lambda: setattr(owner, name, original))
         else:
             self._undo.append(lambda: delattr(owner, name))
