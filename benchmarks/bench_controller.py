@@ -10,7 +10,9 @@ Each tick is also timed in thread CPU time (``time.thread_time``): on a shared m
 time's p99 is set by the scheduler (a tick preempted for a time slice takes ~4 ms), the CPU
 time's by the code. ``--parts`` also times the tick's parts (state map, output dynamics, torque
 solve, MPC, ...) and the simulator's side of a step (``mj_step``, reading the state, applying
-the torques, the criteria recorder) by wrapping them, which adds ~0.5 µs per wrapped call.
+the torques, the criteria recorder) in thread CPU time by wrapping them, which adds ~1 µs
+per wrapped call. The CPU time of the whole run per simulated step is printed too (the
+real-time factor's counterpart that a loaded machine does not change much).
 
 Usage::
 
@@ -41,6 +43,11 @@ from gaitlib.sim.robot_io import RobotIO
 from gaitlib.sim.runner import run_scenario
 from gaitlib.sim.scenario import load_scenario
 from gaitlib.sim.world import World
+
+try:
+    from gaitlib.sim.world import SurfaceProbe
+except ImportError:  # before the runner's step loop was sped up (to time the old code)
+    SurfaceProbe = None
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -96,7 +103,9 @@ def main() -> None:
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / "flat.toml"
             path.write_text(SCENARIO.format(seconds=args.seconds, speed=speed), encoding="utf-8")
+            cpu0 = time.process_time()
             metrics = run_scenario(load_scenario(path), controller, Path(tmp) / "out", plots=False)
+            cpu_s = time.process_time() - cpu0
     finally:
         if parts is not None:
             parts.restore()
@@ -135,8 +144,11 @@ def main() -> None:
         print(row)
     if parts is not None:
         parts.report(len(every[0]))
-    per_step_us = 1e6 * metrics["wall_time_s"] / max(len(every[0]), 1)
-    print(f"\nwall time per simulated step (everything): {per_step_us:.1f} µs")
+    steps = max(len(every[0]), 1)
+    print(
+        f"\nper simulated step (everything): wall {1e6 * metrics['wall_time_s'] / steps:.1f} µs, "
+        f"CPU {1e6 * cpu_s / steps:.1f} µs (the run's CPU, output files included)"
+    )
     print(f"real-time factor (simulation + control): {metrics['real_time_factor']:.2f}")
     print("budget: 500 µs per tick (2 kHz), aim 200 µs")
     print(
@@ -186,17 +198,19 @@ class time_parts:  # noqa: N801 (used like a function; restore() undoes it)
         self._wrap(CriteriaRecorder, "contacts", "sim: recorder contacts")
         self._wrap(CriteriaRecorder, "sample", "sim: recorder sample")
         self._wrap(World, "surface_height_under", "sim: surface under the robot")
+        if SurfaceProbe is not None:
+            self._wrap(SurfaceProbe, "at", "sim: surface under the robot")
         self._wrap(World, "drive", "sim: drive the surfaces")
 
     def _wrap(self, owner, name: str, label: str, static: bool = False) -> None:
         original = owner.__dict__.get(name) if isinstance(owner, type | ModuleType) else None
         function = getattr(owner, name)
-        record = self.samples[label]
+        record, clock = self.samples[label], time.thread_time
 
         def timed(*args, **kwargs):
-            start = time.perf_counter()
+            start = clock()
             result = function(*args, **kwargs)
-            record.append(time.perf_counter() - start)
+            record.append(clock() - start)
             return result
 
         setattr(owner, name, staticmethod(timed) if static else timed)
@@ -211,7 +225,8 @@ class time_parts:  # noqa: N801 (used like a function; restore() undoes it)
         self._undo.clear()
 
     def report(self, ticks: int) -> None:
-        print(f"\n{'part':<30}{'calls':>8}{'median [µs]':>14}{'p99 [µs]':>12}{'per tick':>10}")
+        head = f"{'part, CPU time':<30}{'calls':>8}{'median [µs]':>14}{'p99 [µs]':>12}"
+        print(f"\n{head}{'per tick':>10}")
         for label, samples in self.samples.items():
             if not samples:
                 continue

@@ -21,16 +21,62 @@ them to the motor limits and treats missing names as 0. The table of every quant
 ``docs/controller.md`` ("The robot interface"); the map onto the design model's coordinates is
 :class:`gaitlib.control.state_map.StateMap` with :mod:`gaitlib.robot.conventions`.
 
+The mappings may be :class:`NamedValues`, a read-only mapping over one array (what the
+simulator hands out and the walking controller returns): a reader that knows its names' order
+takes the array whole (:meth:`NamedValues.take`) instead of one look-up per name.
+
 This module imports nothing from gaitlib: controllers depend on it, never the other way.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+
+
+class NamedValues(Mapping[str, float]):
+    """A read-only mapping of names to the floats of one array, in a fixed order.
+
+    Args:
+        names: The names, in the array's order (a tuple shared by every mapping of a run).
+        values: The values (n,); the mapping keeps it (do not change it afterwards).
+        index: ``{name: position}`` of ``names`` (shared too; built if not given).
+    """
+
+    __slots__ = ("_index", "names", "values")
+
+    def __init__(
+        self, names: tuple[str, ...], values: np.ndarray, index: dict[str, int] | None = None
+    ) -> None:
+        self.names = names
+        self.values = values
+        self._index = index if index is not None else {n: i for i, n in enumerate(names)}
+
+    def __getitem__(self, name: str) -> float:
+        return float(self.values[self._index[name]])
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.names)
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._index
+
+    def __repr__(self) -> str:
+        return f"NamedValues({dict(zip(self.names, self.values.tolist(), strict=True))})"
+
+    def take(self, order: np.ndarray) -> np.ndarray:
+        """The values at the positions ``order`` (a fresh array; see :meth:`positions`)."""
+        return self.values[order]
+
+    def positions(self, names: tuple[str, ...]) -> np.ndarray:
+        """Positions of ``names`` in this mapping's order (``KeyError`` for a missing one)."""
+        return np.array([self._index[n] for n in names], dtype=np.intp)
 
 
 @dataclass(frozen=True)

@@ -56,10 +56,24 @@ class CriteriaRecorder:
             m.geom(FLOOR_GEOM).id: FLOOR
         }
         self._foot = {m.body(name).id: side for side, name in zip(SIDES, FOOT_BODIES, strict=True)}
-        self._geom_body = m.geom_bodyid
-        self._root = m.body_rootid
+        self._geom_body = m.geom_bodyid.tolist()
         self._pelvis = world.pelvis
         self._model = m
+        # Per geom, as lists (one look-up per contact): the surface it is (an index into
+        # _surface_names, -1: none), and what of the robot it is (0, 1: the foot of SIDES[k];
+        # 2: another robot body; -1: not the robot, e.g. a test box).
+        self._surface_names = list(dict.fromkeys(self._geom_surface.values()))
+        number = {name: i for i, name in enumerate(self._surface_names)}
+        self._surface_of = [-1] * m.ngeom
+        for geom, name in self._geom_surface.items():
+            self._surface_of[geom] = number[name]
+        self._robot_part = [-1] * m.ngeom
+        for geom, body in enumerate(self._geom_body):
+            if m.body_rootid[body] == self._pelvis:
+                side = self._foot.get(body)
+                self._robot_part[geom] = 2 if side is None else SIDES.index(side)
+        self._mask = [0] * len(SIDES)  # surfaces under each foot at the last step (bits)
+        self._labels: dict[int, str] = {}  # surface label of a set of surfaces (bits)
         self._rank = {name: i for i, name in enumerate(scenario.course_names)}
         self._actuators = list(actuators)
         self._limit = np.where(np.isfinite(limit) & (limit > 0), limit, np.inf)
@@ -78,46 +92,58 @@ class CriteriaRecorder:
     def contacts(self, d: mujoco.MjData, t: float) -> tuple[dict[str, bool], str | None]:
         """Scan the contacts after a step at time ``t``: which feet touch a surface and the
         first other robot body that does (or ``None``); records onsets and touchdowns."""
-        on: dict[str, set[str]] = {side: set() for side in SIDES}
+        masks = [0] * len(SIDES)
         bad = None
-        for i in range(d.ncon):
-            c = d.contact[i]
-            g1, g2 = int(c.geom1), int(c.geom2)
-            surface = self._geom_surface.get(g1)
-            other = g2
-            if surface is None:
-                surface, other = self._geom_surface.get(g2), g1
-                if surface is None:
-                    continue
-            body = int(self._geom_body[other])
-            if self._root[body] != self._pelvis:
-                continue  # something else on a surface (a test box)
-            side = self._foot.get(body)
-            if side is not None:
-                on[side].add(surface)
-            else:
-                name = mujoco.mj_id2name(self._model, mujoco.mjtObj.mjOBJ_BODY, body)
-                bad = bad or name
-                if name not in self._seen_bodies:
-                    self._seen_bodies.add(name)
-                    self.body_contacts.append((t, name))
+        if d.ncon:
+            surface_of, part_of = self._surface_of, self._robot_part
+            for g1, g2 in d.contact.geom.tolist():
+                surface, other = surface_of[g1], g2
+                if surface < 0:
+                    surface, other = surface_of[g2], g1
+                    if surface < 0:
+                        continue
+                part = part_of[other]
+                if part < 0:
+                    continue  # something else on a surface (a test box)
+                if part < 2:
+                    masks[part] |= 1 << surface
+                else:
+                    body = self._geom_body[other]
+                    name = mujoco.mj_id2name(self._model, mujoco.mjtObj.mjOBJ_BODY, body)
+                    bad = bad or name
+                    if name not in self._seen_bodies:
+                        self._seen_bodies.add(name)
+                        self.body_contacts.append((t, name))
         feet = {}
-        for side in SIDES:
-            surfaces = on[side]
-            feet[side] = bool(surfaces)
-            if surfaces:
-                off_course = sorted(s for s in surfaces if s not in self._rank)
-                label = off_course[0] if off_course else max(surfaces, key=self._rank.get)
-                if label != self._label[side]:
-                    self._label[side] = label
-                    self.foot_contacts.append((t, side, label))
+        for k, side in enumerate(SIDES):
+            mask = masks[k]
+            feet[side] = mask != 0
+            if mask:
+                if mask != self._mask[k]:  # the surfaces under the foot changed
+                    label = self._label_of(mask)
+                    if label != self._label[side]:
+                        self._label[side] = label
+                        self.foot_contacts.append((t, side, label))
                 since = self._flight_since[side]
                 if since is not None and t - since >= MIN_FLIGHT_S:
                     self.touchdowns.append((t, side))
                 self._flight_since[side] = None
             elif self._flight_since[side] is None:
                 self._flight_since[side] = t
+            self._mask[k] = mask
         return feet, bad
+
+    def _label_of(self, mask: int) -> str:
+        """The surface a foot on the surfaces ``mask`` (bits) counts as on: one off the course
+        (the first by name), else the furthest along it."""
+        label = self._labels.get(mask)
+        if label is None:
+            names = self._surface_names
+            surfaces = {names[i] for i in range(len(names)) if mask >> i & 1}
+            off_course = sorted(s for s in surfaces if s not in self._rank)
+            label = off_course[0] if off_course else max(surfaces, key=self._rank.get)
+            self._labels[mask] = label
+        return label
 
     def touchdowns_by_side(self) -> dict[str, int]:
         return {side: sum(1 for _, s in self.touchdowns if s == side) for side in SIDES}

@@ -23,7 +23,7 @@ from collections.abc import Mapping
 import mujoco
 import numpy as np
 
-from gaitlib.control.interface import RobotState
+from gaitlib.control.interface import NamedValues, RobotState
 from gaitlib.robot.conventions import RobotConventions, agility_conventions
 from gaitlib.sim.errors import SimulationError
 from gaitlib.sim.model import MujocoCassie
@@ -111,26 +111,39 @@ class RobotIO:
 
     def __init__(self, world, cassie: MujocoCassie, noise, rng, robot=None) -> None:
         m = world.model
-        self.port = ModelPort(m, cassie, robot)
-        self._names = list(self.port.joint_names)
-        self._motor_names = list(self.port.motor_names)
+        port = self.port = ModelPort(m, cassie, robot)
+        self._names = tuple(port.joint_names)
+        self._motor_names = tuple(port.motor_names)
+        self._index = {name: i for i, name in enumerate(self._names)}
+        self._motor_index = {name: i for i, name in enumerate(self._motor_names)}
         self._data = world.data
         self._qpos, self._qvel = world.data.qpos, world.data.qvel  # cached views
         self._noise = noise
         self._rng = rng
         self._ctrl = world.data.ctrl
-        self._gain = self.port.ctrl_per_motor_torque
-        self._actuator = self.port.actuator
+        self._gain = port.ctrl_per_motor_torque
+        self._actuator = port.actuator
         self._low = np.where(m.actuator_ctrllimited, m.actuator_ctrlrange[:, 0], -np.inf)
         self._high = np.where(m.actuator_ctrllimited, m.actuator_ctrlrange[:, 1], np.inf)
+        # One gather per step: qpos[0:7] then the joints, qvel[0:6] then the joints.
+        k = len(self._names)
+        self._qpos_at = np.r_[0:7, port.qadr]
+        self._qvel_at = np.r_[0:6, port.dadr]
+        self._joints = slice(7, 7 + k), slice(6, 6 + k)
+        # The motors' readings from the robot joints: gear · q[motor_joint].
+        self._motor_at = np.asarray(port.motor_joint, dtype=np.intp)
+        # apply(): ctrl[actuator] = clip(k · u) for the robot's motors in their order.
+        self._ctrl_at = np.array([port.actuator[n] for n in self._motor_names], dtype=np.intp)
+        self._ctrl_gain = np.array([self._gain[n] for n in self._motor_names])
+        self._ctrl_low, self._ctrl_high = self._low[self._ctrl_at], self._high[self._ctrl_at]
 
     def read(self) -> RobotState:
-        """The state now, in the robot's conventions."""
-        d, n, rng, port = self._data, self._noise, self._rng, self.port
-        qpos, qvel = self._qpos, self._qvel
-        q_model, v_model = qpos[port.qadr], qvel[port.dadr]
-        p, quat = qpos[0:3].copy(), qpos[3:7].copy()
-        lin, omega = qvel[0:3].copy(), qvel[3:6].copy()
+        """The state now, in the robot's conventions (joint and motor readings as
+        :class:`~gaitlib.control.interface.NamedValues`)."""
+        n, rng, port = self._noise, self._rng, self.port
+        qpos, qvel = self._qpos[self._qpos_at], self._qvel[self._qvel_at]  # fresh arrays
+        p, quat, lin, omega = qpos[0:3], qpos[3:7], qvel[0:3], qvel[3:6]
+        q_model, v_model = qpos[self._joints[0]], qvel[self._joints[1]]
         if n.any:  # drawn in the model's coordinates, in the same order as before conventions
             k = len(q_model)
             if n.joint_position_rad > 0:
@@ -147,18 +160,18 @@ class RobotIO:
                 omega += rng.normal(0, n.pelvis_angular_velocity_radps, 3)
         q = port.sign * q_model + port.offset
         v = port.sign * v_model
-        motor_q = port.motor_gear * q[port.motor_joint]
-        motor_v = port.motor_gear * v[port.motor_joint]
+        motor = port.motor_gear * q[self._motor_at], port.motor_gear * v[self._motor_at]
+        names, motors = self._names, self._motor_names
         return RobotState(
-            float(d.time),
-            dict(zip(self._names, q.tolist(), strict=True)),
-            dict(zip(self._names, v.tolist(), strict=True)),
+            float(self._data.time),
+            NamedValues(names, q, self._index),
+            NamedValues(names, v, self._index),
             p,
             quat,
             lin,
             omega,
-            dict(zip(self._motor_names, motor_q.tolist(), strict=True)),
-            dict(zip(self._motor_names, motor_v.tolist(), strict=True)),
+            NamedValues(motors, motor[0], self._motor_index),
+            NamedValues(motors, motor[1], self._motor_index),
         )
 
     def apply(self, torques: Mapping[str, float]) -> None:
@@ -169,6 +182,14 @@ class RobotIO:
             SimulationError: an unknown actuator name or a non-finite torque.
         """
         ctrl = self._ctrl
+        if type(torques) is NamedValues and torques.names == self._motor_names:
+            values = torques.values  # every motor, in the robot's order: one vector op
+            if math.isfinite(values @ self._ctrl_gain * 0.0):  # NaN for any NaN or ±inf
+                ctrl[:] = 0.0
+                ctrl[self._ctrl_at] = np.minimum(
+                    np.maximum(self._ctrl_gain * values, self._ctrl_low), self._ctrl_high
+                )
+                return
         ctrl[:] = 0.0
         for name, value in torques.items():
             i = self._actuator.get(name)

@@ -46,7 +46,7 @@ from gaitlib.sim.recording import (
 from gaitlib.sim.robot_io import RobotIO
 from gaitlib.sim.scenario import Scenario, load_scenario
 from gaitlib.sim.video import OffscreenVideo
-from gaitlib.sim.world import World
+from gaitlib.sim.world import SurfaceProbe, World
 
 METRICS_SCHEMA = "gaitlib.sim.metrics"
 METRICS_VERSION = 1  # "passed", "failure_reasons", "criteria" added; no key changed meaning
@@ -206,6 +206,9 @@ def run_scenario(
     fall: dict | None = None
     video = OffscreenVideo(world, out_dir / "video.mp4") if render else None
 
+    forced = bool(scenario.pushes) or gantry is not None  # else nothing sets xfrc_applied
+    under = SurfaceProbe(world)
+    max_joint_torque = np.zeros(m.nu)  # running max of |gear · actuator_force|
     controller.reset(sensors.read())
     wall0 = time.perf_counter()
     step = 0
@@ -215,36 +218,32 @@ def run_scenario(
             set_command(scenario.robot.speed_profile_mps.value(t))
         torques = controller.step(sensors.read(), t)
         sensors.apply(torques)
-        d.xfrc_applied[world.pelvis, :3] = 0.0
-        for push in scenario.pushes:
-            if push.active(t):
-                d.xfrc_applied[world.pelvis, :3] += push.force_N
-        if gantry is not None:
-            d.xfrc_applied[world.pelvis, 0] += gantry.force_x_N(float(d.qpos[0]))
+        if forced:
+            d.xfrc_applied[world.pelvis, :3] = 0.0
+            for push in scenario.pushes:
+                if push.active(t):
+                    d.xfrc_applied[world.pelvis, :3] += push.force_N
+            if gantry is not None:
+                d.xfrc_applied[world.pelvis, 0] += gantry.force_x_N(float(d.qpos[0]))
         world.drive(t)
         mujoco.mj_step(m, d)
 
         # --- bookkeeping after the step ---
         t = d.time
-        x = float(d.qpos[0])
-        height, surface = world.surface_height_under(x, t)
-        slope = surface.incline_rad(t)
-        v_surface = surface.velocity_along(t)
+        x, y, z = d.qpos[0:3].tolist()
+        height, surface, slope, v_surface = under.at(x, t)
         v_rel = speed_along_heading(d.qvel[0:3], v_surface, slope, heading_rad)  # as commanded
         log.distance[surface.name] = log.distance.get(surface.name, 0.0) + v_rel * dt
         log.time_on[surface.name] = log.time_on.get(surface.name, 0.0) + dt
         joint_torque = gear * d.actuator_force
-        for i, name in enumerate(actuators):
-            log.max_joint_torque[name] = max(
-                log.max_joint_torque.get(name, 0.0), abs(float(joint_torque[i]))
-            )
+        np.fmax(max_joint_torque, np.abs(joint_torque), out=max_joint_torque)  # NaN: kept
         feet, bad = recorder.contacts(d, t)
         for side in SIDES:
             if feet[side]:
                 log.max_stance_ankle[side] = max(
                     log.max_stance_ankle[side], abs(float(joint_torque[toe[side]]))
                 )
-        pelvis_height = float(d.qpos[2]) - height
+        pelvis_height = z - height
         # Sampled at the log rate, and at the step that ends the run (a pelvis drop is seen).
         tilt = 0.0
         if step % log_every == 0 or pelvis_height < FALL_HEIGHT_M:
@@ -253,7 +252,7 @@ def run_scenario(
                 t,
                 height_m=pelvis_height,
                 quat_wxyz=d.qpos[3:7],
-                lateral_m=abs(float(d.qpos[1])) - 0.5 * surface.width_m,
+                lateral_m=abs(y) - 0.5 * surface.width_m,
                 speed_rel_mps=v_rel,
                 command_mps=scenario.robot.speed_profile_mps.value(t),
                 feet=feet,
@@ -268,7 +267,7 @@ def run_scenario(
                 [
                     t,
                     x,
-                    float(d.qpos[1]),
+                    y,
                     pelvis_height,
                     float(d.qvel[0]),
                     v_rel,
@@ -300,6 +299,8 @@ def run_scenario(
             break
     wall = time.perf_counter() - wall0
     simulated = (step + 1) * dt
+    if n_steps:
+        log.max_joint_torque = dict(zip(actuators, max_joint_torque.tolist(), strict=True))
 
     log.touchdowns = recorder.touchdowns_by_side()
     metrics = _metrics(scenario, cassie, controller_name, seed, log, fall, simulated, wall, dt)

@@ -45,7 +45,7 @@ from gaitlib.sim.names import (
     contact_bits,
     ground_conaffinity,
 )
-from gaitlib.sim.scenario import ModelScaling, Scenario, Surface
+from gaitlib.sim.scenario import ModelScaling, Scenario, Surface, SurfaceKind
 
 BOX_THICKNESS_M = 0.2
 KINEMATIC_ARMATURE = 1e6  # [kg] or [kg·m²]: makes a driven joint insensitive to contact forces
@@ -234,6 +234,46 @@ class World:
         surface = self.scenario.nearest_surface(x, t)
         low, high = surface.extent_x(t)
         return surface.height_at(min(max(x, low), high), t), surface
+
+
+class SurfaceProbe:
+    """What :meth:`World.surface_height_under` and the surface's incline and belt speed give,
+    for the runner's every step: the same numbers, with the extents, slopes and heights of the
+    surfaces whose incline is fixed (all but treadmills) computed once.
+
+    Args:
+        world: The world whose scenario's surfaces are probed.
+    """
+
+    def __init__(self, world: World) -> None:
+        self._world = world
+        self._surfaces = world.scenario.surfaces
+        self._fixed = []  # per surface: None, or what does not change with t
+        for s in self._surfaces:
+            if s.kind is SurfaceKind.TREADMILL:
+                self._fixed.append(None)
+            else:  # incline_rad(t) does not depend on t
+                incline = s.incline_rad(0.0)
+                self._fixed.append(
+                    (s.extent_x(0.0), s.height_m, s.pivot_x_m, math.tan(incline), incline)
+                )
+
+    def at(self, x: float, t: float) -> tuple[float, Surface, float, float]:
+        """``(height [m], surface, incline [rad], belt speed along it [m/s])`` under ``x``."""
+        for surface, fixed in zip(self._surfaces, self._fixed, strict=True):
+            low, high = fixed[0] if fixed is not None else surface.extent_x(t)
+            if low - 1e-9 <= x <= high + 1e-9:  # Scenario.surface_at
+                break
+        else:  # over a gap
+            height, surface = self._world.surface_height_under(x, t)
+            return height, surface, surface.incline_rad(t), surface.velocity_along(t)
+        x = min(max(x, low), high)
+        if fixed is None:
+            height, incline = surface.height_at(x, t), surface.incline_rad(t)
+        else:  # Surface.height_at, term by term, with the fixed slope
+            _, height_m, pivot_x_m, tan_incline, incline = fixed
+            height = height_m + (x - pivot_x_m) * tan_incline
+        return height, surface, incline, surface.velocity_along(t)
 
 
 def _world_joint(body, **attributes):
