@@ -13,6 +13,11 @@ class Side(Enum):
     LEFT = "left"
     RIGHT = "right"
 
+    # Members are singletons compared by identity: the identity hash (C) instead of Enum's
+    # Python-level hash of the name, which the 2 kHz tick paid ~10 times per tick in dict
+    # look-ups by side (docs/decisions/0102-tick-and-step-loop.md).
+    __hash__ = object.__hash__
+
     @property
     def other(self) -> Side:
         """The opposite leg."""

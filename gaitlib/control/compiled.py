@@ -288,15 +288,17 @@ class CompiledOutputDynamics:
         }
         # Where each field sits in a kernel's flat output: scalars, vectors, matrices.
         offsets = [int(o) for o in self._evaluate[Side.LEFT].offsets]
-        self._scalars, self._vectors, self._matrices = [], [], []
+        scalars, self._vectors, self._matrices = [], [], []
         for k, (name, shape) in enumerate(fields):
             start, stop = offsets[k], offsets[k + 1]
             if not shape:
-                self._scalars.append((name, start))
+                scalars.append((name, start))
             elif len(shape) == 1:
                 self._vectors.append((name, slice(start, stop)))
             else:  # column-major: the transpose of the row-major reshape (cols, rows)
                 self._matrices.append((name, slice(start, stop), (shape[1], shape[0])))
+        self._scalar_names = tuple(name for name, _ in scalars)  # gathered with one index
+        self._scalar_at = np.array([start for _, start in scalars], dtype=np.intp)
         for s in SIDES:  # look-ups by the string value too, without Side.of per call
             self._evaluate[s.value] = self._evaluate[s]
             self._joint_maps[s.value] = self._joint_maps[s]
@@ -324,8 +326,7 @@ class CompiledOutputDynamics:
         fields = state.__dict__
         fields["free_columns"] = joint_map.free_columns
         fields["joint_map_solver"] = joint_map
-        for name, start in self._scalars:
-            fields[name] = float(flat[start])
+        fields.update(zip(self._scalar_names, flat[self._scalar_at].tolist(), strict=True))
         for name, part in self._vectors:
             fields[name] = flat[part]
         for name, part, shape in self._matrices:

@@ -23,6 +23,8 @@ from gaitlib.side import Side
 
 __all__ = ["HeadingConfig", "HeadingCorrection", "HeadingKeeper", "wrap_angle", "yaw_of"]
 
+_SWING_YAW = int(Output.SWING_HIP_YAW)  # a plain int indexes an array faster than IntEnum
+
 
 def wrap_angle(angle: float) -> float:
     """``angle`` wrapped to [-π, π) [rad]."""
@@ -95,7 +97,7 @@ class HeadingKeeper:
         error = min(max(error, -bound), bound)
         axis = self._up[stance.other]
         foot = wrap_angle(out.swing_heading_rad - self.heading_rad - nominal_swing_heading_rad)
-        foot -= axis * (float(out.y[Output.SWING_HIP_YAW]) - float(swing_yaw_target_rad))
+        foot -= axis * (float(out.y[_SWING_YAW]) - float(swing_yaw_target_rad))
         foot = min(max(foot, -bound), bound)
         return HeadingCorrection(
             gain * self._up[stance] * error, gain * axis * foot * smoothstep(phase)[0], error

@@ -42,21 +42,26 @@ class NamedValues(Mapping[str, float]):
 
     Args:
         names: The names, in the array's order (a tuple shared by every mapping of a run).
-        values: The values (n,); the mapping keeps it (do not change it afterwards).
+        values: The values (n,); the mapping keeps it as :attr:`array` (do not change it
+            afterwards).
         index: ``{name: position}`` of ``names`` (shared too; built if not given).
+
+    Attributes:
+        names: The names.
+        array: The values, in the order of :attr:`names`.
     """
 
-    __slots__ = ("_index", "names", "values")
+    __slots__ = ("_index", "array", "names")
 
     def __init__(
         self, names: tuple[str, ...], values: np.ndarray, index: dict[str, int] | None = None
     ) -> None:
         self.names = names
-        self.values = values
+        self.array = values
         self._index = index if index is not None else {n: i for i, n in enumerate(names)}
 
     def __getitem__(self, name: str) -> float:
-        return float(self.values[self._index[name]])
+        return float(self.array[self._index[name]])
 
     def __iter__(self) -> Iterator[str]:
         return iter(self.names)
@@ -68,11 +73,11 @@ class NamedValues(Mapping[str, float]):
         return name in self._index
 
     def __repr__(self) -> str:
-        return f"NamedValues({dict(zip(self.names, self.values.tolist(), strict=True))})"
+        return f"NamedValues({dict(zip(self.names, self.array.tolist(), strict=True))})"
 
     def take(self, order: np.ndarray) -> np.ndarray:
         """The values at the positions ``order`` (a fresh array; see :meth:`positions`)."""
-        return self.values[order]
+        return self.array[order]
 
     def positions(self, names: tuple[str, ...]) -> np.ndarray:
         """Positions of ``names`` in this mapping's order (``KeyError`` for a missing one)."""

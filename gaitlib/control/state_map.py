@@ -108,8 +108,8 @@ class StateMap:
         try:
             positions, rates = state.joint_position_rad, state.joint_velocity_radps
             if type(positions) is NamedValues and type(rates) is NamedValues:
-                joints = positions.values[self._order(positions)]
-                rates = rates.values[self._order(rates)]
+                joints = positions.array[self._order(positions)]
+                rates = rates.array[self._order(rates)]
             else:
                 joints, rates = self._joints(positions), self._joints(rates)
             w, x, y, z = _floats(state.pelvis_quaternion_in_world)

@@ -6,9 +6,9 @@ step after the weight shift starts far from the gait (feet side by side): it may
 nominal shape shifted onto the measured outputs (``first``), except swing_foot_z and
 swing_foot_pitch, which must end on the ground. A boarding step holds its swing foot where it
 is (``hold_swing_x``). The curves are evaluated in the power basis (one matrix product per
-tick). Past s = 1 the targets are held, but the swing foot keeps descending at
-``late_descent_mps``; :func:`onto_slope` moves the swing height target from the gait's slope
-onto the estimated one.
+tick gives the targets and both time derivatives). Past s = 1 the targets are held, but the
+swing foot keeps descending at ``late_descent_mps``; :func:`onto_slope` moves the swing height
+target from the gait's slope onto the estimated one.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from gaitlib.model.outputs import Output
 
 __all__ = ["StepCurves", "Targets", "onto_slope"]
 
-_X, _Z, _PITCH = Output.SWING_FOOT_X, Output.SWING_FOOT_Z, Output.SWING_FOOT_PITCH
+_X, _Z, _PITCH = int(Output.SWING_FOOT_X), int(Output.SWING_FOOT_Z), int(Output.SWING_FOOT_PITCH)
 
 Targets = tuple[np.ndarray, np.ndarray, np.ndarray]
 """``(y_d, ẏ_d, ÿ_d)``: output targets (9,) and their time derivatives."""
@@ -63,27 +63,32 @@ class StepCurves:
                 alpha[_X, 2:] = out.y[_X]
         self.alpha = alpha
         self.T = step_duration_s
-        self._powers = alpha @ bernstein_to_power(alpha.shape[1] - 1)
+        powers = alpha @ bernstein_to_power(alpha.shape[1] - 1)
         k = np.arange(alpha.shape[1], dtype=float)
         self._exponents = k
-        self._powers_d = self._powers[:, 1:] * k[1:]  # d/ds and d²/ds² of the power basis
-        self._powers_dd = self._powers[:, 2:] * (k[2:] * (k[2:] - 1.0))
+        # y, dy/dt and d²y/dt² of the power basis stacked: one product per tick gives all three.
+        n = alpha.shape[0]
+        self._stacked = np.zeros((3 * n, alpha.shape[1]))
+        self._stacked[:n] = powers
+        self._stacked[n : 2 * n, :-1] = powers[:, 1:] * k[1:] / step_duration_s
+        self._stacked[2 * n :, :-2] = powers[:, 2:] * (k[2:] * (k[2:] - 1.0)) / step_duration_s**2
+        self._rows = n
+        self._end = alpha[:, -1].tolist()
 
     def end(self, row: int) -> float:
         """The target of output ``row`` at s = 1."""
-        return float(self.alpha[row, -1])
+        return self._end[row]
 
     def at(self, phase: float, late_descent_mps: float) -> Targets:
-        """Targets at ``phase`` (fresh arrays; held past s = 1, the swing foot descending)."""
-        T = self.T
+        """Targets at ``phase`` (fresh arrays, views of one; held past s = 1, the swing foot
+        descending)."""
         sc = min(max(phase, 0.0), 1.0)
-        basis = sc**self._exponents  # 1, s, s², …
-        yd = self._powers @ basis
-        dyd = self._powers_d @ basis[:-1] / T
-        ddyd = self._powers_dd @ basis[:-2] / T**2
+        values = self._stacked @ sc**self._exponents  # basis 1, s, s², …
+        n = self._rows
+        yd, dyd, ddyd = values[:n], values[n : 2 * n], values[2 * n :]
         if phase >= 1.0:
-            dyd, ddyd = dyd * 0.0, ddyd * 0.0
-            yd[_Z] -= late_descent_mps * (phase - 1.0) * T
+            dyd[:] = ddyd[:] = 0.0
+            yd[_Z] -= late_descent_mps * (phase - 1.0) * self.T
             dyd[_Z] = -late_descent_mps
         return yd, dyd, ddyd
 

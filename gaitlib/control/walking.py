@@ -64,7 +64,9 @@ from gaitlib.side import SIDES, Side
 
 __all__ = ["ControllerStatus", "WalkingController", "joint_torques"]
 
-_X, _Y = Output.SWING_FOOT_X, Output.SWING_FOOT_Y
+# Plain ints: indexing an array with an IntEnum member goes through __index__ every time.
+_X, _Y = int(Output.SWING_FOOT_X), int(Output.SWING_FOOT_Y)
+_STANCE_YAW, _SWING_YAW = int(Output.STANCE_HIP_YAW), int(Output.SWING_HIP_YAW)
 
 
 class WalkingController:
@@ -169,8 +171,8 @@ class WalkingController:
             except Exception:  # no launch without a usable first state
                 self._launch = None
 
-    def step(self, state: RobotState, t: float) -> dict[str, float]:
-        """Motor-side torques [N·m] by actuator name; never raises."""
+    def step(self, state: RobotState, t: float) -> Mapping[str, float]:
+        """Motor-side torques [N·m] by actuator name (``NamedValues``); never raises."""
         st = self.status
         st.time_s = float(t)
         try:
@@ -219,12 +221,12 @@ class WalkingController:
         target = self.speed.target_mps()
         dv = 0.0 if target is None else target - self._gait.speed_mps
         heading = self.heading.correct(
-            q, sc, yd[Output.SWING_HIP_YAW], nominal.pelvis_yaw_rad,
+            q, sc, yd[_SWING_YAW], nominal.pelvis_yaw_rad,
             nominal.swing_heading_rad, out, self._stance,
         )  # fmt: skip
         if heading is not None:
-            yd[Output.STANCE_HIP_YAW] += heading.stance_yaw_rad
-            yd[Output.SWING_HIP_YAW] -= heading.swing_yaw_rad
+            yd[_STANCE_YAW] += heading.stance_yaw_rad
+            yd[_SWING_YAW] -= heading.swing_yaw_rad
             st.heading_error_rad = heading.error_rad
         alip = self._alip(out)
         self.speed.sample(alip[1])

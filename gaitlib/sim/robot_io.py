@@ -119,6 +119,7 @@ class RobotIO:
         self._data = world.data
         self._qpos, self._qvel = world.data.qpos, world.data.qvel  # cached views
         self._noise = noise
+        self._noisy = noise.any  # the noise is frozen: its any() (a generator) taken once
         self._rng = rng
         self._ctrl = world.data.ctrl
         self._gain = port.ctrl_per_motor_torque
@@ -144,7 +145,7 @@ class RobotIO:
         qpos, qvel = self._qpos[self._qpos_at], self._qvel[self._qvel_at]  # fresh arrays
         p, quat, lin, omega = qpos[0:3], qpos[3:7], qvel[0:3], qvel[3:6]
         q_model, v_model = qpos[self._joints[0]], qvel[self._joints[1]]
-        if n.any:  # drawn in the model's coordinates, in the same order as before conventions
+        if self._noisy:  # drawn in the model's coordinates, in the same order as before conventions
             k = len(q_model)
             if n.joint_position_rad > 0:
                 q_model = q_model + rng.normal(0, n.joint_position_rad, k)
@@ -183,7 +184,7 @@ class RobotIO:
         """
         ctrl = self._ctrl
         if type(torques) is NamedValues and torques.names == self._motor_names:
-            values = torques.values  # every motor, in the robot's order: one vector op
+            values = torques.array  # every motor, in the robot's order: one vector op
             if math.isfinite(values @ self._ctrl_gain * 0.0):  # NaN for any NaN or ±inf
                 ctrl[:] = 0.0
                 ctrl[self._ctrl_at] = np.minimum(

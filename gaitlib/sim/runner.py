@@ -209,6 +209,7 @@ def run_scenario(
     forced = bool(scenario.pushes) or gantry is not None  # else nothing sets xfrc_applied
     under = SurfaceProbe(world)
     max_joint_torque = np.zeros(m.nu)  # running max of |gear · actuator_force|
+    qpos, qvel, force = d.qpos, d.qvel, d.actuator_force  # views: MjData makes one per access
     controller.reset(sensors.read())
     wall0 = time.perf_counter()
     step = 0
@@ -230,12 +231,12 @@ def run_scenario(
 
         # --- bookkeeping after the step ---
         t = d.time
-        x, y, z = d.qpos[0:3].tolist()
+        x, y, z = qpos[0:3].tolist()
         height, surface, slope, v_surface = under.at(x, t)
-        v_rel = speed_along_heading(d.qvel[0:3], v_surface, slope, heading_rad)  # as commanded
+        v_rel = speed_along_heading(qvel[0:3], v_surface, slope, heading_rad)  # as commanded
         log.distance[surface.name] = log.distance.get(surface.name, 0.0) + v_rel * dt
         log.time_on[surface.name] = log.time_on.get(surface.name, 0.0) + dt
-        joint_torque = gear * d.actuator_force
+        joint_torque = gear * force
         np.fmax(max_joint_torque, np.abs(joint_torque), out=max_joint_torque)  # NaN: kept
         feet, bad = recorder.contacts(d, t)
         for side in SIDES:

@@ -201,6 +201,8 @@ class World:
     # --- running ----------------------------------------------------------------------------
     def drive(self, t: float) -> None:
         """Set every moving surface to its incline and belt speed at time ``t`` [s]."""
+        if not self._belts:
+            return
         qpos, qvel = self.data.qpos, self.data.qvel
         for belt in self._belts:
             s = belt.surface

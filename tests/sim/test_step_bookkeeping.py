@@ -265,3 +265,16 @@ def test_robot_io_reads_and_applies_like_the_reference(cassie):
     torques[3] = math.nan
     with pytest.raises(runner.SimulationError, match="non-finite"):
         io.apply(NamedValues(tuple(names), torques))
+
+
+def test_named_values_behave_as_a_read_only_mapping():
+    values = NamedValues(("a", "b", "c"), np.array([1.0, -2.0, 3.5]))
+    assert dict(values) == {"a": 1.0, "b": -2.0, "c": 3.5} == values
+    assert list(values.values()) == [1.0, -2.0, 3.5] and list(values.items())[1] == ("b", -2.0)
+    assert values.get("d", 0.0) == 0.0 and "c" in values and "d" not in values
+    assert len(values) == 3 and isinstance(values["a"], float)
+    with pytest.raises(KeyError):
+        values["d"]
+    np.testing.assert_array_equal(values.take(values.positions(("c", "a"))), [3.5, 1.0])
+    with pytest.raises(TypeError):
+        values["a"] = 2.0  # type: ignore[index]
