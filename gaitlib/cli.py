@@ -32,7 +32,7 @@ from gaitlib.resources import Kind, resolve, shipped
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_BROKEN_PIPE = 0, 1, 2, 130, 141
 
 
-_ROW_DONE = re.compile(r"^\[\d+/\d+\] \S+: (pass|FAIL)")
+_RUN_DONE = re.compile(r"^\[\d+/\d+\] \S+ seed \d+: ")
 
 
 class _CtrlC:
@@ -368,28 +368,34 @@ def _cmd_edit(args: argparse.Namespace) -> int:
 def _cmd_experiments(args: argparse.Namespace) -> int:
     from gaitlib.sim.experiments import PAPER_EXPERIMENTS
 
-    # Rows are Experiment records with a .name (after the experiments merge) or (group, name).
-    known = [getattr(e, "name", None) or e[1] for e in PAPER_EXPERIMENTS]
+    known = [e.name for e in PAPER_EXPERIMENTS]
     unknown = [name for name in args.only or () if name not in known]
     if unknown:
         raise RefusedInputError(
             f"--only: unknown experiment {', '.join(unknown)}; choose from {', '.join(known)}"
         )
+    seeds = checks.seeds_count(args.seeds)
     library, _ = _library(args.library)
     mjcf = _mjcf_input(args.mjcf)
     scenario_dir = _experiment_scenarios(args.scenarios, args.only)
+    perturbations = checks.perturbation_ranges(args.perturbations) if seeds > 1 else None
+    scheduler = checks.scheduler_address(args.scheduler) if args.scheduler else None
+    workers = args.workers or os.cpu_count() or 1
     out_dir = checks.output_dir(args.out_dir, "--out-dir")
 
     from gaitlib.progress import ScenarioProgress, progress_enabled
     from gaitlib.sim.experiments import run_experiments
 
-    total = len(set(args.only)) if args.only else len(known)
-    with ScenarioProgress(total, enabled=progress_enabled(args.quiet)) as bar:
+    rows_chosen = len(set(args.only)) if args.only else len(known)
+    bar = ScenarioProgress(
+        rows_chosen * seeds, enabled=progress_enabled(args.quiet), desc="runs", unit="run"
+    )
+    with bar:
 
         def log(line: str) -> None:
             if not args.quiet:
                 bar.write(line)
-            if _ROW_DONE.match(line):  # "[3/22] walkway_0.5mps: pass" (or "FAIL reasons")
+            if _RUN_DONE.match(line):  # "[3/40] paper/walkway_0.5mps seed 2: pass"
                 bar.done(line.split("] ", 1)[-1])
 
         rows = run_experiments(
@@ -397,14 +403,21 @@ def _cmd_experiments(args: argparse.Namespace) -> int:
             library,
             names=tuple(args.only) if args.only else None,
             seed=args.seed,
+            seeds=seeds,
+            perturbations=perturbations,
             pushes=args.pushes,
-            workers=args.workers,
+            workers=workers,
+            scheduler=scheduler,
             mjcf=mjcf,
             scenario_dir=scenario_dir,
             log=log,
         )
-    print(f"{sum(r.passed for r in rows)} of {len(rows)} pass; summary in {out_dir}/summary.md")
-    return EXIT_OK if all(r.passed for r in rows) else EXIT_FAILURE
+    text = f"{sum(r.passed for r in rows)} of {len(rows)} pass"
+    if seeds > 1:
+        reach = sum(r.meets_required_rate for r in rows)
+        text += f" (seed 0); {reach} of {len(rows)} reach a 95 % success rate over {seeds} seeds"
+    print(f"{text}; summary in {out_dir}/summary.md")
+    return EXIT_OK if all(r.meets_required_rate for r in rows) else EXIT_FAILURE
 
 
 def _mjcf_input(mjcf: str | None) -> Path | None:

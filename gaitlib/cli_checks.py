@@ -24,6 +24,10 @@ MAX_RECIPE_GAITS = 10_000  # docs/decisions/0200-cli-input-limits.md
 SCHEDULER_CONNECT_TIMEOUT_S = 3.0  # docs/decisions/0200-cli-input-limits.md
 """How long ``build --scheduler`` waits for the scheduler's port before refusing [s]."""
 
+MAX_SEEDS = 1000  # docs/decisions/0200-cli-input-limits.md
+"""Most runs per row ``experiments --seeds`` accepts: 1000 seeds of the 42 rows are ~4 core-years
+at real time; more is a typo."""
+
 _PACKAGE_DIR = Path(gaitlib.__file__).resolve().parent
 
 
@@ -154,3 +158,23 @@ def recipe_size(path: Path) -> None:
             f"recipe {path}: the grid holds {count:.3g} gaits, more than {MAX_RECIPE_GAITS}; "
             "check the grid's step"
         )
+
+
+def seeds_count(seeds: int) -> int:
+    """``--seeds``: at most :data:`MAX_SEEDS` (argparse has checked ``>= 1``)."""
+    if seeds > MAX_SEEDS:
+        raise RefusedInputError(f"--seeds {seeds} is more than {MAX_SEEDS} runs per row")
+    return seeds
+
+
+def perturbation_ranges(path: str | None) -> Path:
+    """``--perturbations``: a ranges file that loads (default: the shipped one)."""
+    from gaitlib.sim.experiments import default_perturbations
+    from gaitlib.sim.perturbation import load_perturbation_ranges
+
+    chosen = input_file(path, "--perturbations") if path else default_perturbations()
+    try:
+        load_perturbation_ranges(chosen)
+    except GaitlibError as err:
+        raise RefusedInputError(f"--perturbations: {err}") from None
+    return chosen

@@ -200,15 +200,28 @@ def build_parser(commands: ModuleType) -> argparse.ArgumentParser:
 
     p = _sub(sub, "experiments", c._cmd_experiments,
              "run the paper's scenarios with the walking controller",
-             "One folder per scenario and summary.md / summary.json in --out-dir.",
+             "One folder per scenario and summary.md / summary.json in --out-dir. With --seeds N\n"
+             "each row runs N times: seed 0 nominal, seeds 1..N-1 perturbed by draws from\n"
+             "--perturbations (docs/simulation.md, \"Monte Carlo\"); finished runs are kept and\n"
+             "skipped when the command is run again. More than one worker runs on Dask.",
              "gaitlib experiments --only walkway_0.5mps --out-dir results\n"
              "gaitlib experiments --only treadmill_flat_0.5mps --mjcf my_cassie.xml\n"
+             "gaitlib experiments --seeds 20 --workers 2 --out-dir results\n"
+             "gaitlib experiments --seeds 20 --scheduler tcp://10.0.0.5:8786\n"
              "gaitlib experiments --workers 2 --pushes")  # fmt: skip
     p.add_argument("--library", default="walking", help="gait library (shipped name or file)")
-    p.add_argument("--workers", type=integer_from(1), default=1, help="scenarios at once")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--workers", type=integer_from(1),
+                       help="runs at once: 1 in this process, more on a local Dask cluster "
+                       "(default: the number of cores)")  # fmt: skip
+    group.add_argument("--scheduler", metavar="URL", help="running Dask scheduler, tcp://HOST:PORT")
     p.add_argument("--out-dir", metavar="DIR", default="experiments_out", help="output folder")
     p.add_argument("--only", nargs="+", metavar="NAME", help="scenario names (default: all)")
-    p.add_argument("--seed", type=integer_from(0), default=0, help="noise seed")
+    p.add_argument("--seed", type=integer_from(0), default=0, help="noise seed of the nominal runs")
+    p.add_argument("--seeds", type=integer_from(1), default=1,
+                   help="runs per row: seed 0 nominal, the others perturbed")  # fmt: skip
+    p.add_argument("--perturbations", metavar="FILE",
+                   help="ranges of the draws (default: shipped perturbations.toml)")  # fmt: skip
     p.add_argument("--pushes", action="store_true", help="also bisect the largest survived push")
     p.add_argument("--mjcf", metavar="FILE", help="your own Agility-style MJCF instead of ours")
     p.add_argument("--scenarios", metavar="DIR",

@@ -77,10 +77,10 @@ def simulation_bar(duration_s: float, label: str, *, enabled: bool) -> tqdm:
 class ScenarioProgress:
     """A bar over a sweep's scenarios; :meth:`done` advances it with the scenario's result."""
 
-    def __init__(self, total: int, *, enabled: bool) -> None:
-        self._bar = tqdm(
-            total=total, desc="scenarios", unit="scenario", disable=not enabled, file=sys.stderr
-        )
+    def __init__(
+        self, total: int, *, enabled: bool, desc: str = "scenarios", unit: str = "scenario"
+    ) -> None:
+        self._bar = tqdm(total=total, desc=desc, unit=unit, disable=not enabled, file=sys.stderr)
 
     def done(self, text: str) -> None:
         self._bar.set_postfix_str(text, refresh=False)

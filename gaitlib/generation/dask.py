@@ -4,17 +4,17 @@ Each chain becomes a sequence of tasks, one per gait, each depending on its pred
 outcome so that it starts from the nearest solved neighbour; a chain is pinned to one worker so
 that the worker's cached problem (one set-up per worker) serves the whole chain. The client
 receives outcomes as they complete and hands them to a callback, which writes the file: workers
-never write. Dask is imported only here, and only when a build asks for more than one worker or a
-scheduler (``--scheduler ADDR``: a running cluster, the same path as a local one).
+never write. Dask is imported only here (the client: :mod:`gaitlib.dask_cluster`), and only
+when a build asks for more than one worker or a scheduler (``--scheduler ADDR``: a running
+cluster, the same path as a local one).
 """
 
 from __future__ import annotations
 
-import contextlib
-import logging
 import secrets
 from collections.abc import Callable, Sequence
 
+from gaitlib.dask_cluster import dask_client
 from gaitlib.generation.backend import BackendFactory
 from gaitlib.generation.runner import run_gait
 from gaitlib.generation.tasks import GaitOutcome, GaitTask
@@ -37,22 +37,9 @@ def run_on_dask(
         workers: Worker processes of the local cluster (when ``scheduler`` is ``None``).
         scheduler: Address of a running scheduler to use instead of a local cluster.
     """
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import as_completed
 
-    with contextlib.ExitStack() as stack:
-        if scheduler is None:
-            cluster = stack.enter_context(
-                LocalCluster(
-                    n_workers=workers,
-                    threads_per_worker=1,  # IPOPT and CasADi run one solve per process
-                    processes=True,
-                    dashboard_address=None,
-                    silence_logs=logging.WARNING,
-                )
-            )
-            client = stack.enter_context(Client(cluster))
-        else:
-            client = stack.enter_context(Client(scheduler))
+    with dask_client(workers, scheduler) as client:
         addresses = sorted(client.scheduler_info()["workers"])
         token = secrets.token_hex(4)
         tasks = {}

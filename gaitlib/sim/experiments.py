@@ -19,18 +19,18 @@ direction to ``summary.md``.
 from __future__ import annotations
 
 import json
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field
+import math
+from dataclasses import dataclass, field
 from pathlib import Path
 
-from gaitlib.sim.pushes import PushSweep, PushSweepConfig, largest_survived_push
-from gaitlib.sim.runner import (
-    ANKLE_TORQUE_BAND_NM,
-    run_scenario,
-    simulate,
-    write_text_atomic,
-)
+from gaitlib.sim.errors import SimulationError
+from gaitlib.sim.montecarlo import REQUIRED_SUCCESS_RATE, make_jobs, row_stats, run_jobs
+from gaitlib.sim.perturbation import load_perturbation_ranges
+from gaitlib.sim.pushes import PushSweepConfig, largest_survived_push
+from gaitlib.sim.runner import write_text_atomic
 from gaitlib.sim.scenario import load_scenario
+from gaitlib.sim.summary import PUSH_SCENARIO
+from gaitlib.sim.summary import write_summary as _write_summary
 
 # Walking-controller settings by name: WalkingConfig sections (WalkingConfig.from_mapping), the
 # one place that names WalkingConfig fields here (a renamed field is changed in this table only).
@@ -130,7 +130,6 @@ def _our_rows() -> tuple[Experiment, ...]:
 
 # The paper's protocols first, then our own scenarios.
 PAPER_EXPERIMENTS: tuple[Experiment, ...] = _paper_rows() + _our_rows()
-PUSH_SCENARIO = "robust_pushes"  # the base of the push sweep (ours, group 6), not a table row
 
 
 def default_scenario_dir() -> Path:
@@ -138,6 +137,13 @@ def default_scenario_dir() -> Path:
     from gaitlib.resources import Kind, data_dir
 
     return data_dir(Kind.SCENARIOS)
+
+
+def default_perturbations() -> Path:
+    """The shipped Monte Carlo ranges, ``perturbations.toml`` beside the recipes."""
+    from gaitlib.resources import Kind, data_dir
+
+    return data_dir(Kind.RECIPES) / "perturbations.toml"
 
 
 @dataclass(frozen=True)
@@ -152,6 +158,12 @@ class ExperimentRow:
             (``None``: no stance time).
         worst_speed_window: The steady window with the largest RMS speed error over its
             limit: ``"rms/limit m/s at v m/s"`` (``None``: no window evaluated).
+        seeds: Runs made (seed 0 the nominal run the columns above describe, then the draws).
+        successes: Runs that passed.
+        success_rate: ``successes / seeds``.
+        success_interval_95: Its 95 % Wilson interval ``[low, high]``.
+        failure_reasons_histogram: Runs failing with each reason.
+        meets_required_rate: ``success_rate`` ≥ 95 % (the issue's goal for a paper row).
     """
 
     group: str
@@ -171,22 +183,12 @@ class ExperimentRow:
     criteria: dict[str, str] = field(default_factory=dict)
     ankle_within_band: float | None = None
     worst_speed_window: str | None = None
-
-
-def _run_one(job) -> dict:
-    """One scenario (a process-pool task): the named controller, with settings if any."""
-    path, library, controller, out_dir, seed, options, mjcf = job
-    if options and controller == "walking" and library is not None:
-        from gaitlib.control import WalkingConfig, WalkingController
-        from gaitlib.sim.model import load_mujoco_model
-
-        walking = WalkingController(library, config=WalkingConfig.from_mapping(options))
-        return run_scenario(
-            load_scenario(path), walking, out_dir, seed, cassie=load_mujoco_model(mjcf)
-        )
-    return simulate(
-        path, library=library, mjcf=mjcf, controller=controller, out_dir=out_dir, seed=seed
-    )
+    seeds: int = 1
+    successes: int = 0
+    success_rate: float = 0.0
+    success_interval_95: list[float] = field(default_factory=lambda: [0.0, 1.0])
+    failure_reasons_histogram: dict[str, int] = field(default_factory=dict)
+    meets_required_rate: bool = False
 
 
 def _criteria_cells(metrics: dict) -> tuple[dict[str, str], float | None, str | None]:
@@ -207,6 +209,55 @@ def _criteria_cells(metrics: dict) -> tuple[dict[str, str], float | None, str | 
     return cells, ankle, text
 
 
+def _row(e: Experiment, metrics: dict, records: list[dict]) -> ExperimentRow:
+    """The summary row of ``e``: the nominal run's columns, the statistics of all its runs."""
+    cells, ankle, worst = _criteria_cells(metrics)
+    stats = row_stats(records)
+    return ExperimentRow(
+        group=e.group,
+        scenario=e.name,
+        passed=bool(metrics.get("passed", False)),
+        fell=bool(metrics["fell"]),
+        fall_time_s=metrics["fall_time_s"],
+        simulated_s=float(metrics["simulated_s"]),
+        duration_s=float(metrics["duration_s"]),
+        steps=int(metrics["steps_taken"]),
+        max_stance_ankle_torque_Nm=float(metrics["max_stance_ankle_torque_Nm"]),
+        mean_speed_error_mps=metrics["mean_speed_error_mps"],
+        real_time_factor=metrics["real_time_factor"],
+        gait_selection=e.controller,
+        scenario_file=f"{e.scenario}.toml",
+        reasons=list(metrics.get("failure_reasons", ["no verdict"])),
+        criteria=cells,
+        ankle_within_band=ankle,
+        worst_speed_window=worst,
+        seeds=stats.seeds,
+        successes=stats.successes,
+        success_rate=stats.success_rate,
+        success_interval_95=list(stats.interval_95),
+        failure_reasons_histogram=stats.failure_reasons,
+        meets_required_rate=stats.meets_required_rate,
+    )
+
+
+def _run_summary(record: dict) -> dict:
+    """One line of ``runs.json``: a run's verdict and its draw."""
+    draw = record["settings"]["perturbation"]
+    pushes = draw["pushes"] if draw else []
+    return {
+        "row": record["row"],
+        "seed": record["seed"],
+        "key": record["key"],
+        "passed": record["passed"],
+        "failure_reasons": record["failure_reasons"],
+        "error": record["error"],
+        "simulated_s": record["simulated_s"],
+        "wall_time_s": record["wall_time_s"],
+        "largest_push_N": max((math.hypot(p[2], p[3]) for p in pushes), default=0.0),
+        "perturbation": draw,
+    }
+
+
 def run_experiments(
     out_dir: Path | str,
     library: Path | str | None,
@@ -215,83 +266,87 @@ def run_experiments(
     scenario_dir: Path | str | None = None,
     controller: str = "walking",
     seed: int = 0,
+    seeds: int = 1,
+    perturbations: Path | str | None = None,
     pushes: bool = False,
     push_config: PushSweepConfig | None = None,
     workers: int = 1,
+    scheduler: str | None = None,
     mjcf: Path | str | None = None,
     log=print,
 ) -> list[ExperimentRow]:
     """Run the experiments and write ``summary.md`` and ``summary.json`` into ``out_dir``.
 
+    Each row runs ``seeds`` times (:mod:`gaitlib.sim.montecarlo`: seed 0 nominal, the others
+    perturbed); finished runs in ``out_dir`` with the same settings are kept, not re-run.
+
     Args:
-        out_dir: Output folder; one sub-folder per row (``paper/…`` for the paper's).
+        out_dir: Output folder; one sub-folder per row (``paper/…`` for the paper's), the Monte
+            Carlo records in ``runs/``.
         library: Gait library for the controller (``None`` for one that needs none).
         names: Row names to run (default: all of :data:`PAPER_EXPERIMENTS`).
         scenario_dir: Where the scenario files are (default ``recipes/scenarios``).
         controller: Controller name; the rows' settings apply to ``"walking"`` only.
-        seed: Noise seed, the same for every scenario (reproducible).
+        seed: Noise seed of every nominal run (seed 0; reproducible).
+        seeds: Runs per row (≥ 1).
+        perturbations: Ranges of the draws (default: the shipped ``perturbations.toml``).
         pushes: Also run the push sweep on ``robust_pushes.toml`` (21 runs of ~12 s with the
             defaults) and add its table to ``summary.md``.
         push_config: Settings of the push sweep (default
             :class:`~gaitlib.sim.pushes.PushSweepConfig`).
-        workers: Scenarios simulated at once, in separate processes (each uses one core).
+        workers: Runs simulated at once: 1 in this process, more on a local Dask cluster.
+        scheduler: A running Dask scheduler's address instead of a local cluster.
         mjcf: A user's Agility-style MJCF instead of gaitlib's generated Cassie.
-        log: Progress printer.
+        log: Progress printer: one line per run, ``[i/n] <row> seed <s>: pass|FAIL …``.
 
     Raises:
-        SimulationError: with ``pushes``, the robot falls without a push.
+        SimulationError: a run did not finish (a lost Dask worker; the finished runs are kept,
+            run again to resume), or with ``pushes``, the robot falls without a push.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     folder = Path(scenario_dir) if scenario_dir is not None else default_scenario_dir()
     chosen = [e for e in PAPER_EXPERIMENTS if names is None or e.name in names]
-    jobs = [
-        (
-            folder / f"{e.scenario}.toml",
-            library,
-            controller,
-            out_dir / e.name,
-            seed,
-            dict(CONTROLLER_OPTIONS[e.controller]),
-            mjcf,
-        )
+    ranges_path = Path(perturbations) if perturbations is not None else default_perturbations()
+    ranges = load_perturbation_ranges(ranges_path) if seeds > 1 else None
+    rows_in = [
+        (e.name, folder / f"{e.scenario}.toml", dict(CONTROLLER_OPTIONS[e.controller]))
         for e in chosen
     ]
-    if workers > 1 and len(jobs) > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            results = pool.map(_run_one, jobs)
-            all_metrics = []
-            for i, (e, metrics) in enumerate(zip(chosen, results, strict=True), 1):
-                log(f"[{i}/{len(chosen)}] {e.name}: simulated")
-                all_metrics.append(metrics)
-    else:
-        all_metrics = (_run_one(job) for job in jobs)
-    rows = []
-    for i, (e, metrics) in enumerate(zip(chosen, all_metrics, strict=True), 1):
-        cells, ankle, worst = _criteria_cells(metrics)
-        row = ExperimentRow(
-            group=e.group,
-            scenario=e.name,
-            passed=bool(metrics.get("passed", False)),
-            fell=bool(metrics["fell"]),
-            fall_time_s=metrics["fall_time_s"],
-            simulated_s=float(metrics["simulated_s"]),
-            duration_s=float(metrics["duration_s"]),
-            steps=int(metrics["steps_taken"]),
-            max_stance_ankle_torque_Nm=float(metrics["max_stance_ankle_torque_Nm"]),
-            mean_speed_error_mps=metrics["mean_speed_error_mps"],
-            real_time_factor=metrics["real_time_factor"],
-            gait_selection=e.controller,
-            scenario_file=f"{e.scenario}.toml",
-            reasons=list(metrics.get("failure_reasons", ["no verdict"])),
-            criteria=cells,
-            ankle_within_band=ankle,
-            worst_speed_window=worst,
+    jobs = make_jobs(
+        rows_in, seeds, ranges, controller=controller, library=library, mjcf=mjcf, noise_seed=seed
+    )
+    records: dict[tuple[str, int], dict] = {}
+    errors: list[str] = []
+
+    def on_record(job, record, resumed) -> None:
+        records[job.row, job.seed] = record
+        verdict = "pass" if record["passed"] else "FAIL " + ", ".join(record["failure_reasons"])
+        kept = " (finished before, kept)" if resumed else ""
+        log(
+            f"[{len(records) + len(errors)}/{len(jobs)}] {job.row} seed {job.seed}: {verdict}{kept}"
         )
-        rows.append(row)
-        verdict = "pass" if row.passed else "FAIL " + ", ".join(row.reasons)
-        log(f"[{i}/{len(chosen)}] {e.name}: {verdict}")
-    _write_summary(out_dir, rows, library, seed, mjcf=mjcf)  # kept if the push sweep fails
+
+    def on_error(job, message) -> None:
+        errors.append(f"{job.row} seed {job.seed}: {message}")
+        log(f"[{len(records) + len(errors)}/{len(jobs)}] {job.row} seed {job.seed}: {message}")
+
+    run_jobs(out_dir, jobs, on_record, workers=workers, scheduler=scheduler, on_error=on_error)
+    if errors:
+        raise SimulationError(
+            f"{len(errors)} of {len(jobs)} runs did not finish ({errors[0]}); the finished runs "
+            f"are kept in {out_dir}/runs: run the same command again to resume"
+        )
+    rows = []
+    for e in chosen:
+        mine = [records[e.name, s] for s in range(seeds)]
+        if mine[0]["metrics"] is None:
+            raise SimulationError(f"{e.name}: the nominal run failed: {mine[0]['error']}")
+        rows.append(_row(e, mine[0]["metrics"], mine))
+    runs = [_run_summary(records[job.row, job.seed]) for job in jobs]
+    shown = ranges_path.name if seeds > 1 else None
+    summary = dict(seeds=seeds, perturbations=shown, runs=runs if seeds > 1 else None)
+    _write_summary(out_dir, rows, library, seed, mjcf=mjcf, **summary)  # kept if pushes fail
     if pushes:
         sweep = largest_survived_push(
             load_scenario(folder / f"{PUSH_SCENARIO}.toml"),
@@ -303,99 +358,18 @@ def run_experiments(
             log=log,
         )
         write_text_atomic(out_dir / "push_sweep.json", json.dumps(sweep.to_dict(), indent=2))
-        _write_summary(out_dir, rows, library, seed, sweep, mjcf=mjcf)
+        _write_summary(out_dir, rows, library, seed, sweep, mjcf=mjcf, **summary)
     return rows
 
 
-def _push_lines(sweep: PushSweep) -> list[str]:
-    c = sweep.config
-    lines = [
-        "",
-        "## ours 6 robustness: pelvis pushes",
-        "",
-        f"Scenario `{PUSH_SCENARIO}` ({sweep.scenario}): one {c.push_duration_s:g} s push on the "
-        f"pelvis at t = {sweep.push_time_s:g} s"
-        + (" (mid-stance)" if c.align_to_mid_stance else "")
-        + f", the run ends {c.recover_s:g} s after it; survived = no fall. Bisection over "
-        f"0–{c.max_force_N:g} N to {c.resolution_N:g} N, {sweep.runs} runs (baseline included). "
-        "The limit lies between the two forces; trials in `push_sweep.json`.",
-        "",
-        "| direction | largest survived [N] | smallest fallen [N] | impulse [N·s] |",
-        "| --- | --- | --- | --- |",
-    ]
-    for r in sweep.results:
-        fallen = (
-            f"{r.smallest_fallen_N:g}"
-            if r.smallest_fallen_N is not None
-            else f"none ≤ {c.max_force_N:g}"
-        )
-        lines.append(
-            f"| {r.direction.value} ({r.direction.axis_label}) | {r.largest_survived_N:g} "
-            f"| {fallen} | {r.largest_survived_impulse_Ns:g} |"
-        )
-    return lines
-
-
-def _versions() -> str:
-    """gaitlib, MuJoCo, Pinocchio and Python versions of this run, as one phrase."""
-    import platform
-
-    import mujoco
-    import pinocchio
-
-    from gaitlib import __version__
-
-    return (
-        f"gaitlib {__version__}, MuJoCo {mujoco.__version__}, Pinocchio {pinocchio.__version__}, "
-        f"Python {platform.python_version()}"
-    )
-
-
-def _write_summary(
-    out_dir: Path,
-    rows: list[ExperimentRow],
-    library,
-    seed: int,
-    sweep: PushSweep | None = None,
-    mjcf: Path | str | None = None,
-) -> None:
-    robot = "gaitlib's generated Cassie" if mjcf is None else f"the MJCF `{mjcf}`"
-    lines = [
-        "# Experiments: the walking controller on the paper's protocols and on ours",
-        "",
-        f"Robot model: {robot}. "
-        f"Library `{library}`, seed {seed}, one run per row. Pass: every criterion of "
-        "`gaitlib.sim.criteria` holds: no fall (pelvis ≥ 0.55 m above the surface, tilt ≤ 40°, "
-        "only the feet touch), on the course (never off the belt or walkway, never back), per-step "
-        "speed RMS ≤ 0.1 m/s + 10 % of the command in every steady window, stance-ankle demand "
-        f"before any clip within ±{ANKLE_TORQUE_BAND_NM:g} N·m for ≥ 95 % of stance, no motor "
-        "saturated > 5 % of the run. Groups `paper …` follow the paper's protocols "
-        "(`recipes/scenarios/paper/`); `ours …` are our own, softer scenarios. Regenerate with "
-        "`gaitlib experiments` (`--pushes` adds the push sweep).",
-        "",
-        f"Run with {_versions()}. Contact simulation changes between MuJoCo releases, and a "
-        "row near its margin can change with it.",
-        "",
-        "| group | row | gait choice | result | reasons | fell at [s] | simulated / duration [s] "
-        "| steps | ankle within band [%] | worst speed window RMS/limit [m/s] | ankle torques |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
-    ]
-    for r in rows:
-        fell = f"{r.fall_time_s:.1f}" if r.fall_time_s is not None else "—"
-        ankle = "—" if r.ankle_within_band is None else f"{100 * r.ankle_within_band:.1f}"
-        if "not measured" in r.criteria.get("ankle_torque", ""):
-            ankle += " (clipped, not measured)"
-        lines.append(
-            f"| {r.group} | {r.scenario} | {r.gait_selection} | {'pass' if r.passed else 'FAIL'} "
-            f"| {', '.join(r.reasons) or '—'} | {fell} "
-            f"| {r.simulated_s:.1f} / {r.duration_s:.0f} | {r.steps} "
-            f"| {ankle} | {r.worst_speed_window or '—'} "
-            f"| [plot]({r.scenario}/ankle_torque.png) |"
-        )
-    passed = sum(r.passed for r in rows)
-    lines += ["", f"{passed} of {len(rows)} experiments pass."]
-    if sweep is not None:
-        lines += _push_lines(sweep)
-    lines.append("")
-    write_text_atomic(out_dir / "summary.md", "\n".join(lines))
-    write_text_atomic(out_dir / "summary.json", json.dumps([asdict(r) for r in rows], indent=2))
+__all__ = [
+    "CONTROLLER_OPTIONS",
+    "PAPER_EXPERIMENTS",
+    "PUSH_SCENARIO",
+    "REQUIRED_SUCCESS_RATE",
+    "Experiment",
+    "ExperimentRow",
+    "default_perturbations",
+    "default_scenario_dir",
+    "run_experiments",
+]

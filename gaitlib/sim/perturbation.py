@@ -5,10 +5,15 @@
 :func:`sample_perturbation` draws a :class:`Perturbation` from a generator seeded by the row's
 name and the seed, so a row and seed give the same draw on any machine and in any process (the
 name is hashed with CRC-32, not Python's salted ``hash``); :meth:`Perturbation.apply` returns
-the perturbed scenario.
+the perturbed scenario, and ``actuation_delay_s`` goes to the runner
+(:func:`gaitlib.sim.runner.run_scenario`, :class:`gaitlib.sim.actuation.ActuationDelay`).
 
-Scaffolding for item 3 of issue 18: nothing here runs simulations, and ``actuation_delay_s`` is
-drawn but not yet applied (the runner would need a queue of motor commands).
+Seed derivation: the draw of seed ``s`` for row ``r`` comes from
+``numpy.random.default_rng([zlib.crc32(r.encode("utf-8")), s])`` (NumPy's ``SeedSequence`` over
+those two words, then PCG64), taking in order one uniform per key of ``[ranges]`` (file order
+of :data:`_RANGE_KEYS`), the push count, then per push its time, force and direction. The run's
+sensor noise is then drawn from ``default_rng(s)`` (the scenario's seed set to ``s``).
+:mod:`gaitlib.sim.montecarlo` runs these draws; its seed 0 is the unperturbed run.
 """
 
 from __future__ import annotations
@@ -16,7 +21,7 @@ from __future__ import annotations
 import math
 import tomllib
 import zlib
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -96,7 +101,7 @@ class Perturbation:
         friction: Sole and surface friction [-].
         start_x_offset_m, start_y_offset_m, start_heading_offset_deg: Start pose changes.
         noise: Sensor noise of the run.
-        actuation_delay_s: Motor command delay [s] (not yet applied by the runner).
+        actuation_delay_s: Motor command delay [s] (applied by the runner).
         pushes: Pelvis pushes ``(t_s, duration_s, fx_N, fy_N)``.
     """
 
@@ -113,8 +118,10 @@ class Perturbation:
     pushes: tuple[tuple[float, float, float, float], ...]
 
     def apply(self, scenario: Scenario) -> Scenario:
-        """``scenario`` with this perturbation (its own pushes kept, these added; its seed set to
-        this one, so the sensor noise is drawn per seed too).
+        """``scenario`` with this perturbation: its own pushes kept and these added, its model
+        scales multiplied by these, per noise channel the larger of its own and this one, its
+        seed set to this one (so the sensor noise is drawn per seed too). The actuation delay is
+        not part of a scenario: pass :attr:`actuation_delay_s` to the runner.
 
         Raises:
             ConfigError: the shifted start is no longer on a level surface at rest.
@@ -130,15 +137,32 @@ class Perturbation:
         pushes = scenario.pushes + tuple(
             Push(t, duration, (fx, fy, 0.0)) for t, duration, fx, fy in self.pushes
         )
+        own = scenario.noise.__dict__
+        noise = SensorNoise(**{k: max(v, own[k]) for k, v in self.noise.__dict__.items()})
+        model = ModelScaling(
+            scenario.model.mass_scale * self.mass_scale,
+            scenario.model.spring_stiffness_scale * self.spring_stiffness_scale,
+        )
         return replace(
             scenario,
             robot=robot,
             surfaces=surfaces,
             pushes=pushes,
-            noise=self.noise,
-            model=ModelScaling(self.mass_scale, self.spring_stiffness_scale),
+            noise=noise,
+            model=model,
             seed=self.seed,
         )
+
+    @property
+    def largest_push_N(self) -> float:
+        """Magnitude of the strongest drawn push (0 without one) [N]."""
+        return max((math.hypot(fx, fy) for _, _, fx, fy in self.pushes), default=0.0)
+
+    def to_dict(self) -> dict:
+        """Every drawn value, JSON-ready (the Monte Carlo run key hashes it)."""
+        values = asdict(self)
+        values["pushes"] = [list(p) for p in self.pushes]
+        return values
 
 
 def _generator(row: str, seed: int) -> np.random.Generator:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import os
 from pathlib import Path
 
@@ -82,4 +83,62 @@ def write_plots(
             ax.legend(loc="upper left", fontsize=8)
     fig.suptitle(f"{scenario.name}: surfaces")
     save(fig, "surfaces.png")
+    return written
+
+
+PUSH_BINS_N = (0.0, 1e-9, 20.0, 40.0, 60.0, 80.0)  # the first bin: no push
+FRICTION_BINS = (0.6, 0.7, 0.8, 0.9, 1.0)
+
+
+def binned_success(values, passed, edges) -> list[tuple[float, float, int, int]]:
+    """Per bin ``[edges[i], edges[i+1])`` (the last one closed): ``(low, high, passed, runs)``."""
+    values, passed = np.asarray(values, dtype=float), np.asarray(passed, dtype=bool)
+    out = []
+    for i, (low, high) in enumerate(itertools.pairwise(edges)):
+        last = i == len(edges) - 2
+        inside = (values >= low) & ((values <= high) if last else (values < high))
+        out.append((low, high, int(passed[inside].sum()), int(inside.sum())))
+    return out
+
+
+def write_success_plots(out_dir: Path, runs: list[dict]) -> list[str]:
+    """``success_vs_push.png`` and ``success_vs_friction.png`` of the perturbed runs (rows of
+    ``runs.json``): the fraction of runs passing per bin, with its 95 % Wilson interval and the
+    number of runs; returns the names written."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    from gaitlib.sim.proportion import wilson_interval
+
+    passed = [r["passed"] for r in runs]
+    figures = (
+        ("success_vs_push.png", [r["largest_push_N"] for r in runs], PUSH_BINS_N,
+         "largest pelvis push of the run [N] (first bar: none)"),
+        ("success_vs_friction.png", [r["perturbation"]["friction"] for r in runs], FRICTION_BINS,
+         "sole and surface friction [-]"),
+    )  # fmt: skip
+    written = []
+    for name, values, edges, label in figures:
+        bins = [b for b in binned_success(values, passed, edges) if b[3] > 0]
+        fig, ax = plt.subplots(figsize=(7, 3.5))
+        for k, (_, _, ok, n) in enumerate(bins):
+            rate = ok / n
+            lo, hi = wilson_interval(ok, n)
+            ax.bar(k, rate, color="tab:blue", alpha=0.6)
+            ax.errorbar(k, rate, yerr=[[rate - lo], [hi - rate]], color="k", capsize=4)
+            ax.text(k, 0.02, f"n={n}", ha="center", fontsize=8)
+        ticks = ["none" if h <= 1e-9 else f"{lo:g}–{h:g}" for lo, h, _, _ in bins]
+        ax.set_xticks(range(len(bins)), ticks)
+        ax.set_ylim(0, 1.05)
+        ax.set_ylabel("runs passing (95 % Wilson)")
+        ax.set_xlabel(label)
+        ax.set_title(f"Monte Carlo: {len(runs)} perturbed runs, every row")
+        fig.tight_layout()
+        tmp = out_dir / f".{name}.tmp.png"
+        fig.savefig(tmp, dpi=100)
+        plt.close(fig)
+        os.replace(tmp, out_dir / name)
+        written.append(name)
     return written

@@ -32,6 +32,7 @@ import mujoco
 import numpy as np
 
 from gaitlib.control.interface import Controller
+from gaitlib.sim.actuation import ActuationDelay
 from gaitlib.sim.criteria import Thresholds, evaluate
 from gaitlib.sim.errors import SimulationError
 from gaitlib.sim.model import MujocoCassie, load_mujoco_model
@@ -153,6 +154,7 @@ def run_scenario(
     render: bool = False,
     plots: bool = True,
     extra_bodies: Callable[[mujoco.MjSpec], None] | None = None,
+    actuation_delay_s: float = 0.0,
 ) -> dict:
     """Simulate ``scenario`` with ``controller`` and write the outputs into ``out_dir``.
 
@@ -167,6 +169,8 @@ def run_scenario(
         render: Also write ``video.mp4`` if an offscreen GL context and an encoder exist.
         plots: Write the PNG plots.
         extra_bodies: Called with the world spec before compiling (tests add objects).
+        actuation_delay_s: The motor commands reach the motors this late [s]
+            (:class:`~gaitlib.sim.actuation.ActuationDelay`, a sub-step delay).
 
     Returns:
         The metrics, as written to ``metrics.json``.
@@ -189,6 +193,7 @@ def run_scenario(
     world.place_robot(cassie.standing_qpos)
     rng = np.random.default_rng(seed)
     sensors = RobotIO(world, cassie, scenario.noise, rng)  # Agility's conventions
+    delay = ActuationDelay(actuation_delay_s, float(m.opt.timestep), m.nu)
     actuators = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i): i for i in range(m.nu)}
     low = np.where(m.actuator_ctrllimited, m.actuator_ctrlrange[:, 0], -np.inf)
     high = np.where(m.actuator_ctrllimited, m.actuator_ctrlrange[:, 1], np.inf)
@@ -215,6 +220,7 @@ def run_scenario(
             set_command(scenario.robot.speed_profile_mps.value(t))
         torques = controller.step(sensors.read(), t)
         sensors.apply(torques)
+        delay.apply(d.ctrl)
         d.xfrc_applied[world.pelvis, :3] = 0.0
         for push in scenario.pushes:
             if push.active(t):
@@ -307,6 +313,7 @@ def run_scenario(
     metrics["passed"] = verdict.passed
     metrics["failure_reasons"] = verdict.reasons
     metrics["criteria"] = verdict.to_dict()["criteria"]
+    metrics["actuation_delay_s"] = delay.delay_s
     metrics["video"] = (
         video.finish() if video is not None else {"written": False, "reason": "not requested"}
     )

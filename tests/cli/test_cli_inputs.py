@@ -80,6 +80,18 @@ BAD_INPUTS = [
     ("experiments-mjcf-not-mjcf", ["experiments", "--mjcf", "a_file"]),
     ("experiments-scenarios-missing", ["experiments", "--scenarios", "no_such_folder"]),
     ("experiments-scenarios-lacking", ["experiments", "--scenarios", "."]),
+    ("experiments-seeds-zero", ["experiments", "--seeds", "0"]),
+    ("experiments-seeds-negative", ["experiments", "--seeds", "-3"]),
+    ("experiments-seeds-not-integer", ["experiments", "--seeds", "2.5"]),
+    ("experiments-seeds-too-many", ["experiments", "--seeds", "1001"]),
+    ("experiments-perturbations-missing", ["experiments", "--seeds", "2", "--perturbations", "x"]),
+    ("experiments-perturbations-bad", ["experiments", "--seeds", "2", "--perturbations", "a_file"]),
+    ("experiments-workers", ["experiments", "--workers", "0"]),
+    ("experiments-scheduler-down", ["experiments", "--scheduler", "tcp://127.0.0.1:1"]),
+    (
+        "experiments-workers-and-scheduler",
+        ["experiments", "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"],
+    ),
     ("model-convert-out-dir", ["model", "convert", "--out-dir", "a_file"]),
     ("model-convert-into-package", ["model", "convert", "--out-dir", "PACKAGE/_models/x"]),
 ]
