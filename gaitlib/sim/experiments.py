@@ -243,7 +243,8 @@ def _row(e: Experiment, metrics: dict, records: list[dict]) -> ExperimentRow:
 def _run_summary(record: dict) -> dict:
     """One line of ``runs.json``: a run's verdict and its draw."""
     draw = record["settings"]["perturbation"]
-    pushes = draw["pushes"] if draw else []
+    # Pushes that started before the run ended (one drawn after a fall never happened).
+    pushes = [p for p in (draw["pushes"] if draw else []) if p[0] < record["simulated_s"]]
     return {
         "row": record["row"],
         "seed": record["seed"],

@@ -287,9 +287,10 @@ def run_jobs(
     """Run every job not already finished; ``on_record(job, record, resumed)`` for each.
 
     Finished runs (a record with the job's key) are handed over first with ``resumed=True``.
-    The rest run here (one worker, no scheduler) or on Dask, longest scenario first; each
-    record is written as its run arrives, so an interrupt keeps every finished run. A Dask task
-    that dies (a lost worker) is passed to ``on_error`` and leaves no record.
+    The rest run here (one worker or one run left, no scheduler) or on Dask, longest scenario
+    first (a local cluster of at most one worker per run left); each record is written as its
+    run arrives, so an interrupt keeps every finished run. A Dask task that dies (a lost
+    worker) is passed to ``on_error`` and leaves no record.
     """
     out_dir = Path(out_dir)
     pending = []
@@ -301,6 +302,7 @@ def run_jobs(
             pending.append(job)
     if not pending:
         return
+    workers = min(workers, len(pending))  # no idle local workers
     if workers == 1 and scheduler is None:
         for job in pending:
             on_record(job, store(out_dir, job, execute(job)), False)

@@ -115,7 +115,7 @@ def write_success_plots(out_dir: Path, runs: list[dict]) -> list[str]:
     passed = [r["passed"] for r in runs]
     figures = (
         ("success_vs_push.png", [r["largest_push_N"] for r in runs], PUSH_BINS_N,
-         "largest pelvis push of the run [N] (first bar: none)"),
+         "largest pelvis push applied in the run [N] (first bar: none)"),
         ("success_vs_friction.png", [r["perturbation"]["friction"] for r in runs], FRICTION_BINS,
          "sole and surface friction [-]"),
     )  # fmt: skip
@@ -129,12 +129,14 @@ def write_success_plots(out_dir: Path, runs: list[dict]) -> list[str]:
             ax.bar(k, rate, color="tab:blue", alpha=0.6)
             ax.errorbar(k, rate, yerr=[[rate - lo], [hi - rate]], color="k", capsize=4)
             ax.text(k, 0.02, f"n={n}", ha="center", fontsize=8)
-        ticks = ["none" if h <= 1e-9 else f"{lo:g}–{h:g}" for lo, h, _, _ in bins]
+        ticks = [
+            "none" if h <= 1e-9 else f"{0 if lo <= 1e-9 else lo:g}–{h:g}" for lo, h, _, _ in bins
+        ]
         ax.set_xticks(range(len(bins)), ticks)
         ax.set_ylim(0, 1.05)
         ax.set_ylabel("runs passing (95 % Wilson)")
         ax.set_xlabel(label)
-        ax.set_title(f"Monte Carlo: {len(runs)} perturbed runs, every row")
+        ax.set_title(f"Monte Carlo: {len(runs)} perturbed runs of all rows run")
         fig.tight_layout()
         tmp = out_dir / f".{name}.tmp.png"
         fig.savefig(tmp, dpi=100)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from gaitlib.sim.montecarlo import REQUIRED_SUCCESS_RATE
 from gaitlib.sim.pushes import PushSweep
-from gaitlib.sim.runner import ANKLE_TORQUE_BAND_NM, write_text_atomic
+from gaitlib.sim.runner import ANKLE_TORQUE_BAND_NM, _shown, write_text_atomic
 
 PUSH_SCENARIO = "robust_pushes"  # the base of the push sweep (ours, group 6), not a table row
 
@@ -122,12 +122,13 @@ def write_summary(
 
             plots = write_success_plots(out_dir, drawn)
     robot = "gaitlib's generated Cassie" if mjcf is None else f"the MJCF `{mjcf}`"
+    shown_library = _shown(library) if library is not None else None
     runs_text = "one run per row" if seeds <= 1 else f"{seeds} runs per row (Monte Carlo below)"
     lines = [
         "# Experiments: the walking controller on the paper's protocols and on ours",
         "",
         f"Robot model: {robot}. "
-        f"Library `{library}`, seed {seed}, {runs_text}. Pass: every criterion of "
+        f"Library `{shown_library}`, seed {seed}, {runs_text}. Pass: every criterion of "
         "`gaitlib.sim.criteria` holds: no fall (pelvis ≥ 0.55 m above the surface, tilt ≤ 40°, "
         "only the feet touch), on the course (never off the belt or walkway, never back), per-step "
         "speed RMS ≤ 0.1 m/s + 10 % of the command in every steady window, stance-ankle demand "
