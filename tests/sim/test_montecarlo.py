@@ -204,3 +204,26 @@ def test_an_interrupt_keeps_the_finished_runs_and_leaves_no_partial_file(tmp_pat
     calls.clear()
     (row,) = run_experiments(out, None, seeds=2, log=lambda _: None, **kwargs)
     assert calls == [1] and row.seeds == 2
+
+
+def test_a_run_the_simulation_refuses_counts_as_a_failure_with_its_message(tmp_path, monkeypatch):
+    """A GaitlibError inside a perturbed run (here forced) is that run's failure, `run_error`,
+    with the message in its record; the row still has its seeds and its rate."""
+    from gaitlib.sim import runner
+    from gaitlib.sim.errors import SimulationError
+
+    folder = _standing_rows(tmp_path)
+    real = runner.run_scenario
+
+    def refusing(scenario, *args, **kwargs):
+        if scenario.seed == 1:
+            raise SimulationError("the controller returned a non-finite torque")
+        return real(scenario, *args, **kwargs)
+
+    monkeypatch.setattr(runner, "run_scenario", refusing)
+    out = tmp_path / "out"
+    kwargs = dict(names=("walkway_0.5mps",), scenario_dir=folder, controller="standing")
+    (row,) = run_experiments(out, None, seeds=2, log=lambda _: None, **kwargs)
+    record = json.loads((out / "runs/walkway_0.5mps/seed_1.json").read_text())
+    assert record["failure_reasons"] == ["run_error"] and "non-finite" in record["error"]
+    assert row.seeds == 2 and row.failure_reasons_histogram.get("run_error") == 1
