@@ -10,7 +10,9 @@
   about it m H Δv or more below the gait's, came down on a walkway much faster than the robot
   walks. The step is taken back: the last stance foot, still on the slower ground, carries the
   robot again and this foot swings once more, placed for a landing on the faster surface and
-  not behind where it was (``docs/decisions/0006-boarding-step.md``).
+  not behind where it was (``docs/decisions/0006-boarding-step.md``). A foot carried by a
+  surface moves steadily: a last half window of samples spread by more than Δv is an impact's
+  kick, not a boarding (``docs/decisions/0301-agility-model-differences.md``).
 """
 
 from __future__ import annotations
@@ -105,6 +107,7 @@ class SurfaceWatch:
         self._after_boarding = False
         self._board_speed_sum = 0.0
         self._board_ticks = 0
+        self._board_run: list[float] = []  # the counted run's speeds, for their spread
         self._checking = False
 
     def start_step(self) -> float:
@@ -118,6 +121,7 @@ class SurfaceWatch:
         pair = gain > 0 or self._after_boarding
         self._checking = self.config.boarding_speed_mps > 0 and not pair
         self._board_speed_sum, self._board_ticks = 0.0, 0
+        self._board_run.clear()
         if not pair:
             self.floor_x_m = None
         self._after_boarding = gain > 0
@@ -138,7 +142,8 @@ class SurfaceWatch:
         return None
 
     def boarding_candidate(self, elapsed_s: float, stance_speed_mps: float) -> float | None:
-        """The speed gain [m/s] if the stance foot has been carried Δv faster long enough.
+        """The speed gain [m/s] if the stance foot has been carried Δv faster long enough, and
+        steadily (its last half window of samples spread by at most Δv).
 
         Call every tick with the time since the step start and the stance contact point's
         speed along world x; ``None`` while there is no candidate (the caller then still has
@@ -154,15 +159,20 @@ class SurfaceWatch:
         if previous is None:
             return None
         if stance_speed_mps - previous >= cfg.boarding_speed_mps:
+            self._board_run.append(stance_speed_mps)
             self._board_speed_sum += stance_speed_mps
             self._board_ticks += 1
         else:
             self._board_speed_sum, self._board_ticks = 0.0, 0
+            self._board_run.clear()
         if (
             elapsed_s < cfg.boarding_window_s
             or self._board_ticks * CONTROL_PERIOD_S < 0.5 * cfg.boarding_window_s
         ):
             return None
+        recent = self._board_run[-round(0.5 * cfg.boarding_window_s / CONTROL_PERIOD_S) :]
+        if max(recent) - min(recent) > cfg.boarding_speed_mps:
+            return None  # not carried steadily: a kick (decision 0301)
         return self._board_speed_sum / self._board_ticks - previous
 
     def board(self, gain_mps: float, belt_foot_x_m: float) -> BoardingStep:

@@ -58,6 +58,32 @@ def test_a_foot_carried_delta_v_faster_for_long_enough_is_a_boarding_candidate()
     assert _first_candidate(watch, 1.2) == pytest.approx(cfg.boarding_window_s, abs=0.001)
 
 
+def _candidate_over(watch: SurfaceWatch, speeds_mps) -> float | None:
+    """The first gain over one tick per speed from the step start, or None."""
+    watch.start_step()
+    for k, speed in enumerate(speeds_mps):
+        gain = watch.boarding_candidate(k * CONTROL_PERIOD_S, float(speed))
+        if gain is not None:
+            return gain
+    return None
+
+
+def test_a_kick_of_the_stance_foot_is_no_boarding_but_a_steady_carry_is():
+    """Decision 0301: a stance contact point kicked from rest to 2.2 m/s and back within 40 ms
+    (an impact on still ground, measured on a model with heavier rotors) spreads by more than
+    Δv and is no candidate, though every sample is Δv faster; a foot carried at 0.8 m/s with
+    ±0.1 m/s of jitter is one, with the mean gain."""
+    watch = SurfaceWatch(SurfaceConfig())
+    watch.surface_speed_mps = 0.0
+    t = np.arange(int(watch.config.boarding_latest_s / CONTROL_PERIOD_S)) * CONTROL_PERIOD_S
+    during = (t >= 0.04) & (t <= 0.08)
+    kick = np.where(during, 0.5 + 1.7 * np.sin(np.pi * (t - 0.04) / 0.04), 0.0)
+    assert (kick[during] >= watch.config.boarding_speed_mps).all()
+    assert _candidate_over(watch, kick) is None
+    carried = 0.8 + 0.1 * np.sin(2 * np.pi * t / 0.01)
+    assert _candidate_over(watch, carried) == pytest.approx(0.8, abs=0.02)
+
+
 def test_a_boarding_step_and_the_next_are_not_checked_and_keep_the_belt_floor():
     watch = SurfaceWatch(SurfaceConfig())
     watch.surface_speed_mps = 0.0
