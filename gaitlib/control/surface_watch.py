@@ -12,7 +12,7 @@
   robot again and this foot swings once more, placed for a landing on the faster surface and
   not behind where it was (``docs/decisions/0006-boarding-step.md``). A foot carried by a
   surface moves steadily: a last half window of samples spread by more than Δv is an impact's
-  kick, not a boarding (``docs/decisions/0301-agility-model-differences.md``).
+  kick, not a boarding (``docs/decisions/0302-agility-model-differences.md``).
 """
 
 from __future__ import annotations
@@ -172,7 +172,7 @@ class SurfaceWatch:
             return None
         recent = self._board_run[-round(0.5 * cfg.boarding_window_s / CONTROL_PERIOD_S) :]
         if max(recent) - min(recent) > cfg.boarding_speed_mps:
-            return None  # not carried steadily: a kick (decision 0301)
+            return None  # not carried steadily: a kick (decision 0302)
         return self._board_speed_sum / self._board_ticks - previous
 
     def board(self, gain_mps: float, belt_foot_x_m: float) -> BoardingStep:

@@ -69,7 +69,7 @@ def _candidate_over(watch: SurfaceWatch, speeds_mps) -> float | None:
 
 
 def test_a_kick_of_the_stance_foot_is_no_boarding_but_a_steady_carry_is():
-    """Decision 0301: a stance contact point kicked from rest to 2.2 m/s and back within 40 ms
+    """Decision 0302: a stance contact point kicked from rest to 2.2 m/s and back within 40 ms
     (an impact on still ground, measured on a model with heavier rotors) spreads by more than
     Δv and is no candidate, though every sample is Δv faster; a foot carried at 0.8 m/s with
     ±0.1 m/s of jitter is one, with the mean gain."""
