@@ -313,6 +313,15 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return EXIT_OK if ok else EXIT_FAILURE
 
 
+def _cmd_refresh_alip(args: argparse.Namespace) -> int:
+    from gaitlib.generation.records import refresh_alip_extras
+    from gaitlib.model.cassie import load_cassie
+
+    path, _ = _library(args.library)
+    print(f"{path}: {refresh_alip_extras(path, load_cassie())} gaits refreshed")
+    return EXIT_OK
+
+
 def _cmd_plot(args: argparse.Namespace) -> int:
     from gaitlib.library.plots import plot_library
 

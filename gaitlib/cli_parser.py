@@ -156,6 +156,13 @@ def build_parser(commands: ModuleType) -> argparse.ArgumentParser:
     _library_arg(p)
     _quiet(p)
 
+    p = _sub(sub, "refresh-alip", c._cmd_refresh_alip,
+             "recompute a library's nominal ALIP extras about the current pivot",
+             "Derived data only (the gaits are not re-optimized); the file is rewritten in place,\n"
+             "atomically. For libraries written before the toe-axis pivot (docs/alip.md).",
+             "gaitlib refresh-alip my_library.h5")  # fmt: skip
+    _library_arg(p)
+
     p = _sub(sub, "plot", c._cmd_plot, "write PNG figures of a library's gaits",
              "Figures per gait: joints, outputs, torques, grf, ankle (<DIR>/<gait>_<figure>.png).",
              "gaitlib plot paper --out-dir plots\n"

@@ -9,6 +9,7 @@ handling and the timing be tested without an optimized library.
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
 from gaitlib.alip import SyntheticGaitSpec, synthetic_gait
 from gaitlib.control.interface import RobotState
@@ -16,6 +17,7 @@ from gaitlib.control.output_dynamics import OUTPUT_NAMES, OutputDynamics
 from gaitlib.control.state_map import StateMap
 from gaitlib.library import DomainRecord, GaitRecord, ModelInfo, SolverStats
 from gaitlib.model.cassie import standing_configuration
+from gaitlib.model.pivot import PIVOT_EXTRA, alip_pivot
 
 
 def standing_q(robot) -> np.ndarray:
@@ -26,6 +28,7 @@ def standing_gait(robot, *, drop_extras: tuple[str, ...] = ()) -> tuple[ModelInf
     """A two-domain test gait: standing pose at rest, outputs held, synthetic ALIP nominal."""
     q = standing_q(robot)
     dynamics = OutputDynamics(robot)
+    data = robot.pinocchio.createData()
     nominal = synthetic_gait(SyntheticGaitSpec(n_samples=11))
     n = 11
     s = np.linspace(0.0, 1.0, n)
@@ -45,6 +48,9 @@ def standing_gait(robot, *, drop_extras: tuple[str, ...] = ()) -> tuple[ModelInf
             "alip/r_lateral": np.interp(s, nominal.lateral.s, nominal.lateral.r_m),
             "alip/rdot_lateral": np.interp(s, nominal.lateral.s, nominal.lateral.rdot_mps),
         }
+        pin.framesForwardKinematics(robot.pinocchio, data, q)
+        pivot = alip_pivot(robot, robot.description.contact(stance).frame)
+        extras[PIVOT_EXTRA] = np.tile(pivot.world_of(robot.pinocchio, data), (n, 1))
         for name in drop_extras:
             extras.pop(name)
         domains.append(

@@ -15,6 +15,7 @@ import pinocchio as pin
 from gaitlib.alip.impact import impact_map
 from gaitlib.alip.nominal import Plane
 from gaitlib.alip.reduced_state import plane_axes, reduced_state
+from gaitlib.model.pivot import alip_pivot
 
 
 @dataclass(frozen=True)
@@ -65,7 +66,8 @@ def impact_checks(gait, robot) -> list[ImpactCheck]:
     """The impact map against the full-order impacts of a periodic gait, both planes.
 
     At the end of domain k the configuration q⁻ is shared by both sides of the impact; the
-    new contact A is the next domain's contact frame at q⁻, the old one B this domain's. The
+    new contact A is the next domain's ALIP point of the plane at q⁻ (:mod:`gaitlib.model.pivot`),
+    the old one B this domain's. The
     post-impact velocity is the next domain's first sample (the first domain's for the last,
     by periodicity: velocities are invariant under the gait's translation).
     """
@@ -78,14 +80,14 @@ def impact_checks(gait, robot) -> list[ImpactCheck]:
         after = gait.domains[(k + 1) % n]
         q_minus, v_minus, v_plus = before.q[-1], before.v[-1], after.v[0]
         pin.framesForwardKinematics(model, data, q_minus)
-        p_B = data.oMf[model.getFrameId(before.contact_frame)].translation.copy()
-        p_A = data.oMf[model.getFrameId(after.contact_frame)].translation.copy()
-        pre = reduced_state(model, data, q_minus, v_minus, p_B)
-        pre_A = reduced_state(model, data, q_minus, v_minus, p_A)
-        post = reduced_state(model, data, q_minus, v_plus, p_A)
-        for plane, horizontal in ((Plane.SAGITTAL, forward), (Plane.LATERAL, left)):
+        B = alip_pivot(robot, before.contact_frame).points_of(model, data)
+        A = alip_pivot(robot, after.contact_frame).points_of(model, data)
+        pre = reduced_state(model, data, q_minus, v_minus, B[0], lateral_point_world=B[1])
+        pre_A = reduced_state(model, data, q_minus, v_minus, A[0], lateral_point_world=A[1])
+        post = reduced_state(model, data, q_minus, v_plus, A[0], lateral_point_world=A[1])
+        for k, (plane, horizontal) in enumerate(((Plane.SAGITTAL, forward), (Plane.LATERAL, left))):
             name = plane.value
-            P = (float((p_A - p_B) @ horizontal), float((p_A - p_B) @ up))
+            P = (float((A[k] - B[k]) @ horizontal), float((A[k] - B[k]) @ up))
             state = getattr(pre, name)
             mapped = impact_map(state.theta_rad, state.L, state.r_m, state.rdot_mps, P, pre.mass_kg)
             checks.append(

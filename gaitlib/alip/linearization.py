@@ -34,6 +34,7 @@ class LinearizedStep:
         nominal: The nominal step.
         n_intervals: Number N of equal intervals of the step.
         torque_bound_nm: ū; gives the bounds on δu per interval.
+        sole_bound_nm: s̄: with the nominal's ``sole_lever_nm`` λ*, also |u + λ*| ≤ s̄.
 
     Attributes:
         alpha: α per interval, shape (N,) [1/(kg·m²)].
@@ -43,14 +44,21 @@ class LinearizedStep:
         psi: Ψ_k = Φ_{N−1} ⋯ Φ_k (Ψ_N = I), the transition from the start of interval k to the
             end of the step, shape (N + 1, 2, 2).
         end_sensitivity: Ψ_{k+1} Γ_k, the end-of-step (δθ, δL) per unit δu_k, shape (2, N).
-        lo: Lower bounds −ū − u*_k on δu_k (u* at interval midpoints), shape (N,) [N·m].
-        hi: Upper bounds ū − u*_k, shape (N,) [N·m].
+        lo: Lower bounds max(−ū, −s̄ − λ*_k) − u*_k on δu_k (u*, λ* at interval midpoints),
+            shape (N,) [N·m].
+        hi: Upper bounds min(ū, s̄ − λ*_k) − u*_k, shape (N,) [N·m].
 
     Raises:
         ConfigError: |θ*| exceeds 80° somewhere.
     """
 
-    def __init__(self, nominal: NominalStep, n_intervals: int, torque_bound_nm: float) -> None:
+    def __init__(
+        self,
+        nominal: NominalStep,
+        n_intervals: int,
+        torque_bound_nm: float,
+        sole_bound_nm: float | None = None,
+    ) -> None:
         T, m, g = nominal.step_duration_s, nominal.mass_kg, nominal.gravity_mps2
         N = n_intervals
         h = T / N
@@ -73,8 +81,17 @@ class LinearizedStep:
             psi[k] = psi[k + 1] @ self.phi[k]
         self.psi = psi
         self.end_sensitivity = np.einsum("kij,kj->ik", psi[1:], self.gamma)
-        self.lo = -torque_bound_nm - u
-        self.hi = torque_bound_nm - u
+        low, high = np.full(N, -torque_bound_nm), np.full(N, torque_bound_nm)
+        if nominal.sole_lever_nm is not None and sole_bound_nm is not None:
+            lever = np.interp(midpoints, nominal.s, nominal.sole_lever_nm)
+            low, high = (
+                np.maximum(low, -sole_bound_nm - lever),
+                np.minimum(high, sole_bound_nm - lever),
+            )
+            middle = 0.5 * (low + high)
+            low, high = np.minimum(low, middle), np.maximum(high, middle)  # never empty
+        self.lo = low - u
+        self.hi = high - u
 
 
 def interval_transition(

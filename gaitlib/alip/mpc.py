@@ -85,6 +85,9 @@ class MPCConfig:
         next_end_theta_weight: Same for θ at the end of the next step.
         torque_weight: ρ on ∫ (u − u*)² dt [1/((N·m)²·s)], > 0.
         torque_bound_nm: ū in |u| ≤ ū [N·m], > 0 (the paper's QP uses 23).
+        sole_moment_bound_nm: s̄ in |u + λ*(s)| ≤ s̄ [N·m], > 0: the ground moment about the
+            sole midpoint, which keeps the centre of pressure on the sole, for a nominal that
+            gives its lever λ* (:attr:`NominalStep.sole_lever_nm`; ignored without one).
         max_iterations: Newton iteration limit of the QP solver.
         tolerance: Relative dual-residual tolerance of the QP solver.
     """
@@ -97,6 +100,7 @@ class MPCConfig:
     next_end_theta_weight: float = 0.0
     torque_weight: float = 1e-2
     torque_bound_nm: float = PAPER_ANKLE_TORQUE_BOUND_NM
+    sole_moment_bound_nm: float = PAPER_ANKLE_TORQUE_BOUND_NM
     max_iterations: int = 30
     tolerance: float = 1e-10
 
@@ -121,6 +125,7 @@ class MPCConfig:
             )
         check_positive("torque_weight", self.torque_weight)
         check_positive("torque_bound_nm", self.torque_bound_nm)
+        check_positive("sole_moment_bound_nm", self.sole_moment_bound_nm)
         if not (isinstance(self.max_iterations, int) and 1 <= self.max_iterations <= 1000):
             raise ConfigError("max_iterations", self.max_iterations, "an integer in [1, 1000]")
         tolerance = check_positive("tolerance", self.tolerance)
@@ -236,7 +241,7 @@ class AnkleTorqueMPC:
         N = max(1, round(T / cfg.dt_s))
         h = T / N
         self._N, self._h, self._T = N, h, T
-        current = LinearizedStep(nominal, N, cfg.torque_bound_nm)
+        current = LinearizedStep(nominal, N, cfg.torque_bound_nm, cfg.sole_moment_bound_nm)
         self._current = current
         # Sensitivities of the current step's end state to δu_k (whole intervals).
         self._G_cur = current.end_sensitivity  # (2, N)
@@ -245,7 +250,9 @@ class AnkleTorqueMPC:
         self._lo_cur, self._hi_cur = current.lo, current.hi
         self._d_cur = np.full(N, cfg.torque_weight * h)
         if cfg.horizon_steps == 2:
-            following = LinearizedStep(nominal.next_step(), N, cfg.torque_bound_nm)
+            following = LinearizedStep(
+                nominal.next_step(), N, cfg.torque_bound_nm, cfg.sole_moment_bound_nm
+            )
             if impact_jacobian_2x2 is None:
                 J = impact_jacobian(
                     nominal.theta_rad[-1],
@@ -271,6 +278,8 @@ class AnkleTorqueMPC:
         self._theta_samples = nominal.theta_rad.tolist()
         self._L_samples = nominal.L.tolist()
         self._u_samples = nominal.u_nm.tolist()
+        lever = nominal.sole_lever_nm
+        self._lever_samples = None if lever is None else lever.tolist()
         self._L_end = float(nominal.L[-1])
         self.nominal = nominal
         self._mu = None
@@ -294,6 +303,22 @@ class AnkleTorqueMPC:
             L[i] + f * (L[i + 1] - L[i]),
             u[i] + f * (u[i + 1] - u[i]),
         )
+
+    def bounds_at(self, s: float) -> tuple[float, float]:
+        """The bounds ``(low, high)`` on u at phase s [N·m]: ±ū, and the sole's ±s̄ − λ*(s)
+        when the nominal gives its lever (linear interpolation)."""
+        bound = self.config.torque_bound_nm
+        lever = self._lever_samples
+        if lever is None:
+            return -bound, bound
+        samples = self._s_samples
+        phase = min(max(s, 0.0), 1.0)
+        i = min(max(bisect_right(samples, phase) - 1, 0), len(samples) - 2)
+        f = (phase - samples[i]) / (samples[i + 1] - samples[i])
+        c = lever[i] + f * (lever[i + 1] - lever[i])
+        sole = self.config.sole_moment_bound_nm
+        low, high = max(-bound, -sole - c), min(bound, sole - c)
+        return (low, high) if low <= high else (0.5 * (low + high),) * 2
 
     def condensed_qp(self, state: tuple[float, float], s: float) -> CondensedQP:
         """The QP of the tick at phase ``s`` for ``state = (θ_c [rad], L [kg·m²/s])``.
@@ -347,11 +372,11 @@ class AnkleTorqueMPC:
         # Column/element 0 is the interval that contains s; the rest are whole intervals.
         sens_end = self._G_cur[:, rest - 1 :].copy()
         sens_end[:, 0] = first
-        bound = self.config.torque_bound_nm
+        low, high = self.bounds_at(s)
         lo = self._lo_cur[rest - 1 :].copy()
         hi = self._hi_cur[rest - 1 :].copy()
         d = self._d_cur[rest - 1 :].copy()
-        lo[0], hi[0] = -bound - u_nom, bound - u_nom
+        lo[0], hi[0] = low - u_nom, high - u_nom
         d[0] = self.config.torque_weight * first_duration
         if self.config.horizon_steps == 1:
             rows = self._row_index
@@ -425,8 +450,8 @@ class AnkleTorqueMPC:
             self._mu = None
             return self._fallback(phase, MPCStatus.SOLVER_ERROR, start)
         self._mu = solution.mu
-        bound = self.config.torque_bound_nm
-        u = min(max(u_nom + du_first, -bound), bound)
+        low, high = self.bounds_at(phase)
+        u = min(max(u_nom + du_first, low), high)
         return MPCResult(
             u_nm=u,
             status=MPCStatus.SOLVED,
@@ -438,10 +463,10 @@ class AnkleTorqueMPC:
 
     def _fallback(self, phase: float, status: MPCStatus, start: float, iterations: int = 0):
         """The clamped nominal torque (0 if the phase is not even finite)."""
-        bound = self.config.torque_bound_nm
         if math.isfinite(phase):
             u_nom = self.nominal_at(phase)[2]
-            u = min(max(u_nom, -bound), bound)
+            low, high = self.bounds_at(phase)
+            u = min(max(u_nom, low), high)
         else:
             u = 0.0
         return MPCResult(

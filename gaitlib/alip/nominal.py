@@ -66,6 +66,9 @@ class NominalStep:
         r_alpha_m: Bézier control points of r*_c(s) [m], or ``None`` to fit them from the
             samples (see :meth:`height_profile`).
         gravity_mps2: g [m/s²].
+        sole_lever_nm: Optional λ*(s) [N·m]: the nominal ground moment about the sole midpoint
+            minus u* (the lever of the ground force between the pivot on the toe axis and the
+            sole, sagittal); the MPC then also bounds u + λ* (``docs/alip.md``).
     """
 
     plane: Plane
@@ -80,6 +83,7 @@ class NominalStep:
     step_vector_m: tuple[float, float]
     r_alpha_m: NDArray[np.float64] | None = None
     gravity_mps2: float = STANDARD_GRAVITY_MPS2
+    sole_lever_nm: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.plane, Plane):
@@ -106,6 +110,11 @@ class NominalStep:
         object.__setattr__(self, "step_vector_m", vector)
         if self.r_alpha_m is not None:
             object.__setattr__(self, "r_alpha_m", _frozen_array("r_alpha_m", self.r_alpha_m))
+        if self.sole_lever_nm is not None:
+            lever = _frozen_array("sole_lever_nm", self.sole_lever_nm)
+            if lever.shape != s.shape:
+                raise ConfigError("sole_lever_nm.shape", lever.shape, f"{s.shape} to match s")
+            object.__setattr__(self, "sole_lever_nm", lever)
 
     def height_profile(self, degree: int = 8) -> BezierHeight:
         """r*_c(s) as a Bézier curve: ``r_alpha_m`` if given, else a fit of degree ``degree``."""
@@ -132,12 +141,13 @@ class NominalStep:
         )
 
     def mirrored(self) -> NominalStep:
-        """The same step with the other stance leg: θ, L, u and P_h change sign."""
+        """The same step with the other stance leg: θ, L, u, λ* and P_h change sign."""
         return replace(
             self,
             theta_rad=-self.theta_rad,
             L=-self.L,
             u_nm=-self.u_nm,
+            sole_lever_nm=None if self.sole_lever_nm is None else -self.sole_lever_nm,
             step_vector_m=(-self.step_vector_m[0], self.step_vector_m[1]),
         )
 

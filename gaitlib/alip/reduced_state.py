@@ -12,6 +12,11 @@ sagittal and lateral planes of :mod:`gaitlib.alip.dynamics`:
 Sagittal plane (x, z), normal y: ``θ = atan2(ρ·x, ρ·z)``, ``L = L_p·y``. Lateral plane (y, z),
 normal ``z × y = −x``: ``θ = atan2(ρ·y, ρ·z)``, ``L = −L_p·x``. ``r`` is the length of ρ = c − p
 projected on the plane (so that a point mass has ``L = m r² θ̇`` in both planes).
+
+The lateral plane may take its own point (``lateral_point_world``): gaitlib's sagittal pivot is
+on the toe axis and its lateral one the sole midpoint (:mod:`gaitlib.model.pivot`). Neither
+plane depends on the point's position along its normal, so the two points differ only in what
+each plane sees.
 """
 
 from __future__ import annotations
@@ -111,6 +116,7 @@ def reduced_state(
     contact_point_world: ArrayLike,
     gravity_dir: ArrayLike = (0.0, 0.0, -1.0),
     forward_dir: ArrayLike = (1.0, 0.0, 0.0),
+    lateral_point_world: ArrayLike | None = None,
 ) -> ReducedState:
     """ALIP coordinates of a full-order state about a stance contact point.
 
@@ -124,6 +130,9 @@ def reduced_state(
         gravity_dir: Direction of gravity in the world frame (default −z; tilt it to describe
             an incline in a frame attached to the slope).
         forward_dir: Heading direction defining the sagittal plane (world frame).
+        lateral_point_world: The lateral plane's point [m], shape (3,) (default: the
+            contact point; :attr:`ReducedState.angular_momentum_about_contact_world` stays
+            about the contact point).
 
     Returns:
         The reduced state; θ, L, r, ṙ per plane as in the module docstring.
@@ -137,6 +146,9 @@ def reduced_state(
     p = np.asarray(contact_point_world, dtype=float)
     if p.shape != (3,) or not np.all(np.isfinite(p)):
         raise ConfigError("contact_point_world", contact_point_world, "a finite 3-vector [m]")
+    p_lateral = p if lateral_point_world is None else np.asarray(lateral_point_world, float)
+    if p_lateral.shape != (3,) or not np.all(np.isfinite(p_lateral)):
+        raise ConfigError("lateral_point_world", lateral_point_world, "a finite 3-vector [m]")
     forward, left, up = plane_axes(gravity_dir, forward_dir)
 
     momentum = pin.computeCentroidalMomentum(model, data, q, v)  # about the CoM, world axes
@@ -145,9 +157,11 @@ def reduced_state(
     com_velocity = np.array(momentum.linear) / mass
     rho = com - p
     L_contact = np.array(momentum.angular) + np.cross(rho, mass * com_velocity)
+    rho_lat = com - p_lateral
+    L_lat = np.array(momentum.angular) + np.cross(rho_lat, mass * com_velocity)
 
     sagittal = _plane_state(rho, com_velocity, L_contact, horizontal=forward, up=up, normal=left)
-    lateral = _plane_state(rho, com_velocity, L_contact, horizontal=left, up=up, normal=-forward)
+    lateral = _plane_state(rho_lat, com_velocity, L_lat, horizontal=left, up=up, normal=-forward)
     return ReducedState(
         sagittal=sagittal,
         lateral=lateral,
@@ -210,6 +224,7 @@ def world_planes(
     angular_momentum_about_com: NDArray[np.float64],
     contact_point_world_m: NDArray[np.float64],
     contact_velocity_world_mps: NDArray[np.float64],
+    lateral_point_world_m: NDArray[np.float64] | None = None,
 ) -> WorldPlanes:
     """:func:`reduced_state`'s θ, L, r for gravity along −z and forward along world x, from
     the CoM and the angular momentum about it, without input checks (the runtime
@@ -217,21 +232,22 @@ def world_planes(
 
     The CoM velocity is taken relative to the contact point's (a belt's on a treadmill), so L
     is the momentum about a point moving with the surface. With a contact at rest it equals
-    :func:`reduced_state` (tested).
+    :func:`reduced_state` (tested), ``lateral_point_world_m`` its ``lateral_point_world``.
     """
     m = mass_kg
     vc = com_velocity_world_mps - contact_velocity_world_mps
     rho = com_world_m - contact_point_world_m
     k = angular_momentum_about_com
-    # L about the contact = k_G + rho × m v_c
-    Lx = k[0] + m * (rho[1] * vc[2] - rho[2] * vc[1])
+    lat = rho if lateral_point_world_m is None else com_world_m - lateral_point_world_m
+    # L about the point = k_G + rho × m v_c
+    Lx = k[0] + m * (lat[1] * vc[2] - lat[2] * vc[1])
     Ly = k[1] + m * (rho[2] * vc[0] - rho[0] * vc[2])
     return WorldPlanes(
         math.atan2(rho[0], rho[2]),
         Ly,
         math.hypot(rho[0], rho[2]),
-        math.atan2(rho[1], rho[2]),
+        math.atan2(lat[1], lat[2]),
         -Lx,
-        math.hypot(rho[1], rho[2]),
+        math.hypot(lat[1], lat[2]),
         vc,
     )

@@ -6,7 +6,9 @@ The MPC (:class:`~gaitlib.alip.AnkleTorqueMPC`, one per gait domain) is solved e
 library's speeds at this incline the MPC aims L higher by m H δv, passed as a state offset (≈
 cosh(ℓ t_left) of it). The correction fades in over ``toe_ramp_s`` after touchdown and the toe
 torque is bounded to the MPC's ±``torque_bound_nm``. The value before that bound is the *demand*
-(``docs/decisions/0008-ankle.md``).
+(``docs/decisions/0008-ankle.md``). The ALIP's sagittal u is about the pivot on the toe axis, so
+u ≈ the toe torque and the MPC's own bounds (±23 N·m on u, ±23 N·m on the moment about the sole
+midpoint) already keep the demand near ±23 N·m (``docs/decisions/0301-alip-pivot.md``).
 """
 
 from __future__ import annotations
@@ -60,7 +62,8 @@ class AnkleController:
     Args:
         config: Settings.
         toe_axis_y: World-y component of each toe joint axis at the neutral pose: the ground
-            moment about +y is −τ (axis · y) plus what the forces set, so δτ = −δu / a_y.
+            moment about the toe-axis pivot along +y is −τ (axis · y) plus the foot's inertia,
+            so δτ = −δu / a_y.
         mass_kg: Total mass [kg].
     """
 

@@ -34,6 +34,7 @@ from gaitlib.control.output_dynamics import OUTPUT_NAMES
 from gaitlib.control.table_cache import placement_table
 from gaitlib.errors import GaitlibError
 from gaitlib.model.cassie import CassieModel
+from gaitlib.model.pivot import PIVOT_EXTRA, alip_pivot, stale_pivot
 from gaitlib.side import Side
 
 __all__ = [
@@ -197,10 +198,11 @@ class Landing:
     frame of the gait, x forward).
 
     Attributes:
-        height_m: CoM height above the stance contact point (the ``com_height`` output) [m].
+        height_m: CoM height above the stance foot's ALIP pivot [m].
         vz_mps: CoM vertical velocity [m/s].
         vh_mps: CoM forward velocity [m/s].
-        rise_m: Height of the swing contact point above the stance one (``swing_foot_z``) [m].
+        rise_m: Height of the swing foot's pivot above the stance one's (``swing_foot_z`` with
+            both feet flat) [m].
     """
 
     height_m: float
@@ -220,8 +222,8 @@ class Landing:
         pin.centerOfMass(model, data, q, v)
         com, vcom = data.com[0], data.vcom[0]
         pin.updateFramePlacements(model, data)
-        stance = data.oMf[model.getFrameId(stance_frame)].translation
-        swing = data.oMf[model.getFrameId(swing_frame)].translation
+        stance = alip_pivot(robot, stance_frame).world_of(model, data)
+        swing = alip_pivot(robot, swing_frame).world_of(model, data)
         return cls(
             float(com[2] - stance[2]),
             float(vcom[2]),
@@ -315,8 +317,15 @@ def _control_domain(domain, side: Side, T, robot, mpc_config, gait) -> ControlDo
         robot, q, (domain.contact_frame, _other_foot(domain.contact_frame, stance))
     )
     wrench = np.asarray(domain.wrench, dtype=float)
-    # Ground moment about the contact point, world y: the sagittal ALIP input u*.
-    u_sagittal = np.einsum("nij,nj->ni", R, wrench[:, 3:6])[:, 1]
+    # The ALIP is about the pivot on the toe axis: docs/decisions/0301-alip-pivot.md
+    stale = stale_pivot(robot, domain.contact_frame, q[0], extras.get(PIVOT_EXTRA))
+    if stale:  # an older library's: about the sole midpoint
+        raise GaitlibError(f"{stale}: `gaitlib refresh-alip FILE` recomputes them")
+    offset = np.einsum("nij,j->ni", R, alip_pivot(robot, domain.contact_frame).offset_in_contact_m)
+    # u* is the ground moment about the pivot, world y (≈ the toe torque); the moment about the
+    # sole midpoint is u* + λ*. The MPC bounds both: docs/decisions/0301-alip-pivot.md
+    force, moment = (np.einsum("nij,nj->ni", R, wrench[:, k : k + 3]) for k in (0, 3))
+    lever = np.cross(offset, force)[:, 1]
     outputs = np.asarray(extras["outputs"]) if "outputs" in extras else None
     end = alpha[:, -1] if outputs is None else outputs[-1]
     steps = {}
@@ -329,12 +338,12 @@ def _control_domain(domain, side: Side, T, robot, mpc_config, gait) -> ControlDo
             L=np.asarray(extras[f"alip/L_{name}"], dtype=float),
             r_m=np.asarray(extras[f"alip/r_{name}"], dtype=float),
             rdot_mps=np.asarray(extras[f"alip/rdot_{name}"], dtype=float),
-            u_nm=u_sagittal if plane is Plane.SAGITTAL else np.zeros_like(s),
+            u_nm=moment[:, 1] - lever if plane is Plane.SAGITTAL else np.zeros_like(s),
             step_duration_s=T,
             mass_kg=mass_kg,
             step_vector_m=(float(end[horizontal]), float(end[7])),
+            sole_lever_nm=lever if plane is Plane.SAGITTAL else None,
         )
-    # The MPC bounds the ground moment about the contact point: docs/decisions/0008-ankle.md
     mpc = AnkleTorqueMPC(mpc_config)
     mpc.build(steps[Plane.SAGITTAL])
     table_arrays = getattr(gait, "tables", {}).get(f"{PLACEMENT_TABLE}_{stance}")

@@ -6,7 +6,9 @@ ALIP over its whole grid (about 1.5 s per domain on the 2-core machine, most of 
 build). :func:`placement_table` keeps each built table in the user cache
 (:mod:`gaitlib.cache`, folder ``placement_tables``) as a ``.npz`` of the table's documented
 array form (:meth:`FootPlacementTable.to_arrays`, schema ``TABLE_SCHEMA_VERSION``), named by a
-hash of the nominal lateral step, the grid, the placement settings and that schema version. An
+hash of the nominal lateral step, the grid, the placement settings, that schema version and
+the ALIP pivot's name (:data:`gaitlib.model.pivot.PIVOT_NAME`: a table about another point is
+another table even where the samples happen to agree). An
 entry that cannot be read is rebuilt.
 """
 
@@ -25,6 +27,7 @@ from gaitlib.alip import (
     build_placement_table,
 )
 from gaitlib.cache import cache_dir, digest, write_atomic
+from gaitlib.model.pivot import PIVOT_NAME
 
 __all__ = ["placement_table"]
 
@@ -41,6 +44,7 @@ def _key(step: NominalStep, grid: TableGridSpec, placement: LateralFootPlacement
             arrays.append(np.ascontiguousarray(np.asarray(value, dtype=float)).tobytes())
     return digest(
         f"table-schema-{TABLE_SCHEMA_VERSION}",
+        f"pivot-{PIVOT_NAME}",
         step.plane.value,
         repr(grid),
         repr(placement.config),

@@ -60,6 +60,7 @@ from gaitlib.control.touchdown import TouchdownDetector
 from gaitlib.control.tracking import OutputTracker, RigidLegs
 from gaitlib.model.cassie import CassieModel, load_cassie
 from gaitlib.model.outputs import Output
+from gaitlib.model.pivot import alip_pivots
 from gaitlib.side import SIDES, Side
 
 __all__ = ["ControllerStatus", "WalkingController", "joint_torques"]
@@ -116,6 +117,7 @@ class WalkingController:
             cfg.heading, {k: float(np.sign(a[2])) for k, a in hip_yaw.items()}
         )
         self._mass = robot.total_mass
+        self._pivots = alip_pivots(robot)
         toe_axis_y = {k: float(a[1]) for k, a in _joint_axes_world(robot, "foot").items()}
         self.ankle = AnkleController(cfg.ankle, toe_axis_y, self._mass)
         self.footholds = FootholdPlanner(cfg.placement)
@@ -289,12 +291,14 @@ class WalkingController:
         return self.dynamics.evaluate(q, v, stance, dynamics=self.tracker.needs_dynamics)
 
     def _alip(self, out: OutputState):
-        """ALIP coordinates about the stance contact (world x forward, z up), relative to its
-        velocity (a belt's), and the CoM speed along the estimated slope [m/s]."""
+        """ALIP coordinates about the stance foot's points (:mod:`gaitlib.model.pivot`; world x
+        forward, z up) relative to the surface under them (a belt's velocity), and the CoM
+        speed along the estimated slope [m/s]."""
+        p = out.stance_point_world_m  # the lateral plane's point, the sagittal's on the toe axis
         planes = world_planes(
-            self._mass, out.com_world_m, out.com_velocity_world_mps,
-            out.angular_momentum_about_com, out.stance_point_world_m,
-            out.stance_point_velocity_world_mps,
+            self._mass, out.com_world_m, out.com_velocity_world_mps, out.angular_momentum_about_com,
+            self._pivots[self._stance].world(p, out.stance_rotation),
+            out.stance_point_velocity_world_mps, p,
         )  # fmt: skip
         slope = math.radians(self.incline.estimate_deg)
         vc = planes.com_velocity_mps

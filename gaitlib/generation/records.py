@@ -12,6 +12,7 @@ samples, the nominal ALIP quantities the runtime controller and the notebooks us
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +23,7 @@ from gaitlib.errors import GaitlibError
 from gaitlib.generation.errors import UnverifiedGaitError
 from gaitlib.library import (
     DomainRecord,
+    GaitLibrary,
     GaitRecord,
     ModelInfo,
     Phase,
@@ -32,6 +34,7 @@ from gaitlib.library import (
 )
 from gaitlib.model.cassie import CassieModel
 from gaitlib.model.outputs import OUTPUT_NAMES
+from gaitlib.model.pivot import PIVOT_EXTRA, PIVOT_NAME, alip_pivot
 from gaitlib.optimization.hybrid import Side
 from gaitlib.optimization.solution import DomainSolution, GaitSolution
 from gaitlib.optimization.solution import SolverStats as OptimizerStats
@@ -52,19 +55,23 @@ def model_info(robot: CassieModel) -> ModelInfo:
 
 
 def alip_quantities(robot: CassieModel, q: np.ndarray, v: np.ndarray, contact_frame: str):
-    """Nominal ALIP quantities at each sample (Pinocchio layout), about the stance contact.
+    """Nominal ALIP quantities at each sample (Pinocchio layout) about the stance foot's ALIP
+    points (:mod:`gaitlib.model.pivot`: sagittal on the toe axis, lateral the sole midpoint),
+    and the sagittal pivot itself (``alip_pivot_world``, (N, 3) [m]) so that a reader can
+    tell which point they are about.
 
     θ is measured from gravity's direction, so the same definition holds on any incline.
     """
     model = robot.pinocchio
     data = model.createData()
-    fid = model.getFrameId(contact_frame)
+    pivot = alip_pivot(robot, contact_frame)
     forward = np.array([1.0, 0.0, 0.0])  # the walking direction (world x)
-    rows = []
+    rows, points = [], []
     for qk, vk in zip(q, v, strict=True):
         pin.framesForwardKinematics(model, data, qk)
-        p = data.oMf[fid].translation.copy()
-        rs = reduced_state(model, data, qk, vk, p, forward_dir=forward)
+        p, lateral = pivot.points_of(model, data)
+        points.append(p)
+        rs = reduced_state(model, data, qk, vk, p, forward_dir=forward, lateral_point_world=lateral)
         rows.append(
             [
                 rs.sagittal.theta_rad,
@@ -80,7 +87,28 @@ def alip_quantities(robot: CassieModel, q: np.ndarray, v: np.ndarray, contact_fr
     rows = np.array(rows)
     names = ["theta_sagittal", "L_sagittal", "r_sagittal", "rdot_sagittal"]
     names += ["theta_lateral", "L_lateral", "r_lateral", "rdot_lateral"]
-    return {f"alip/{n}": rows[:, i] for i, n in enumerate(names)}
+    extras = {f"alip/{n}": rows[:, i] for i, n in enumerate(names)}
+    extras[PIVOT_EXTRA] = np.array(points)
+    return extras
+
+
+def refresh_alip_extras(path: Path | str, robot: CassieModel) -> int:
+    """Recompute every gait's ``alip/*`` extras of a library file about the current pivot
+    (derived data: the gaits themselves are unchanged) and rewrite the file atomically.
+
+    Returns:
+        The number of gaits rewritten.
+    """
+    library = GaitLibrary.open(path)
+    gaits = []
+    for gait in library.gaits.values():
+        domains = tuple(
+            d.with_extras(alip_quantities(robot, d.q, d.v, d.contact_frame)) for d in gait.domains
+        )
+        gaits.append(replace(gait, domains=domains))
+    provenance = {**library.provenance, "alip_pivot": PIVOT_NAME}
+    write_library(path, library.model, gaits, provenance=provenance, mode=WriteMode.REPLACE)
+    return len(gaits)
 
 
 def to_gait_record(

@@ -35,7 +35,8 @@ class CostWeights:
     """Weights of the running cost ``∫ (w_ankle τ_ankle² + w_torque Σ τ² + w_accel Σ a²) dt``.
 
     Attributes:
-        stance_ankle: Weight on the stance toe (ankle) torque squared [1/(N·m)²].
+        stance_ankle: Weight on the stance toe (ankle) torque squared [1/(N·m)²]: the sagittal
+            ALIP input about the toe-axis pivot, less the foot's inertia (decision 0301).
         torque: Regularization on all actuator torques squared [1/(N·m)²].
         acceleration: Regularization on all generalized accelerations squared.
     """

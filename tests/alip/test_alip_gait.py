@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from gaitlib.alip import AnkleTorqueMPC, LateralFootPlacement, MPCConfig, Plane
@@ -21,6 +22,7 @@ from gaitlib.alip.library_path import LibraryNotFoundError, find_library
 from gaitlib.alip.placement_table import TABLE_ACCURACY_M, build_placement_table
 from gaitlib.alip.responses import alip_consistent, mpc_response
 from gaitlib.library import GaitLibrary
+from gaitlib.model.pivot import PIVOT_EXTRA, alip_pivot
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -32,6 +34,11 @@ IMPACT_L_BOUND = 1.0
 """|L⁺ map − L⁺ full order| about the new contact at every impact [kg·m²/s] (measured ≤ 0.45)."""
 IMPULSIVE_MOMENT_BOUND = 0.5
 """|L about A after − before| across an impact [kg·m²/s] (measured ≤ 0.16)."""
+TOE_U_TOLERANCE_NM = 1.0
+"""|ALIP u − toe-motor moment| along the plane normal [N·m]: the toe axis is not exactly along
+the normal (the stance foot rolls ~3°), so a share of the contact's yaw moment enters u
+(measured ≤ 0.51 on library/paper.h5, ≤ 0.89 on library/walking.h5;
+docs/decisions/0301-alip-pivot.md)."""
 
 
 @pytest.fixture(scope="module")
@@ -90,13 +97,74 @@ def test_alip_reproduces_the_full_order_angular_momentum_and_com_angle(compariso
             assert rms_theta <= ALIP_THETA_RMS_BOUND_RAD, (gid, plane, rms_theta)
 
 
-def test_ground_moment_not_toe_torque_is_the_alip_input(library, robot, comparisons):
-    """dL/dt = m g r sin θ + u holds with u the ground moment about the contact; the toe-motor
-    torque misses the moment of the ground force about the toe axis (sagittal drift > 5×)."""
+def test_about_the_toe_axis_the_alip_input_is_the_toe_motor_torque(library, robot, comparisons):
+    """About the sagittal pivot on the toe axis, the ground moment along the axis is the stored
+    toe-motor torque less the foot's and rotor's inertia (RNEA without the ground) to 1e-8 N·m;
+    the ALIP's u (along the plane normal) is within TOE_U_TOLERANCE_NM of it, where the sole
+    midpoint's moment is over 5 N·m away; and the ALIP driven by the toe motor follows the gait
+    within the same RMS bound as the one driven by the exact ground moment."""
     for gid, gait in library.gaits.items():
-        ground = comparisons[gid].rms(Plane.SAGITTAL)[1]
-        toe = compare_gait(gait, robot, torque_source=TorqueSource.TOE_MOTOR).rms(Plane.SAGITTAL)
-        assert toe[1] > 5.0 * ground, (gid, toe[1], ground)
+        for domain in gait.domains:
+            samples = domain_samples(robot, domain)
+            along_axis = np.einsum(
+                "ni,ni->n", samples.ground_moment_world_nm, samples.toe_axis_world
+            )
+            np.testing.assert_allclose(
+                along_axis, samples.toe_inertia_nm - samples.toe_torque_nm, atol=1e-8, err_msg=gid
+            )
+            u = samples.ankle_moment(Plane.SAGITTAL, TorqueSource.GROUND_MOMENT)
+            toe = samples.ankle_moment(Plane.SAGITTAL, TorqueSource.TOE_MOTOR)
+            assert np.abs(u - toe).max() <= TOE_U_TOLERANCE_NM, (gid, np.abs(u - toe).max())
+            sole = samples.ground_moment_about(samples.contact_point_world_m)[:, 1]
+            assert np.abs(sole - toe).max() > 5.0, gid
+        toe_rms = compare_gait(gait, robot, torque_source=TorqueSource.TOE_MOTOR).rms(
+            Plane.SAGITTAL
+        )
+        assert toe_rms[1] <= ALIP_L_RMS_BOUND, (gid, toe_rms)
+
+
+def test_stored_alip_state_is_about_the_pivots_by_a_body_by_body_sum(library, robot):
+    """θ, r and L of the stored extras about the sagittal pivot and the lateral sole midpoint
+    equal an independent sum over Cassie's bodies, Σ m_i (c_i − p) × v_ci + R_i I_i ω_i."""
+    model = robot.pinocchio
+    data = model.createData()
+    for gait in list(library.gaits.values())[:3]:
+        for domain in gait.domains:
+            pivot = alip_pivot(robot, domain.contact_frame)
+            for k in (0, len(domain.t) // 2, len(domain.t) - 1):
+                q, v = domain.q[k], domain.v[k]
+                pin.forwardKinematics(model, data, q, v)
+                pin.updateFramePlacements(model, data)
+                points = pivot.points_of(model, data)
+                np.testing.assert_allclose(domain.extras[PIVOT_EXTRA][k], points[0], atol=1e-12)
+                for plane, point, h, n in (
+                    (Plane.SAGITTAL, points[0], 0, (0.0, 1.0, 0.0)),
+                    (Plane.LATERAL, points[1], 1, (-1.0, 0.0, 0.0)),
+                ):
+                    L, com = _momentum_by_bodies(model, data, point)
+                    rho = com - point
+                    name = plane.value
+                    assert domain.extras[f"alip/L_{name}"][k] == pytest.approx(L @ n, abs=1e-9)
+                    theta = np.arctan2(rho[h], rho[2])
+                    assert domain.extras[f"alip/theta_{name}"][k] == pytest.approx(theta, abs=1e-12)
+                    r = np.hypot(rho[h], rho[2])
+                    assert domain.extras[f"alip/r_{name}"][k] == pytest.approx(r, abs=1e-12)
+
+
+def _momentum_by_bodies(model, data, point):
+    """Angular momentum about ``point`` and the CoM, body by body (after forwardKinematics)."""
+    L, mass, moment = np.zeros(3), 0.0, np.zeros(3)
+    for joint in range(1, model.njoints):
+        inertia, placement = model.inertias[joint], data.oMi[joint]
+        c = placement.act(inertia.lever)
+        velocity = data.v[joint]  # body frame
+        v_c = placement.rotation @ (velocity.linear + np.cross(velocity.angular, inertia.lever))
+        omega = placement.rotation @ velocity.angular
+        R = placement.rotation
+        L += inertia.mass * np.cross(c - point, v_c) + R @ inertia.inertia @ R.T @ omega
+        mass += inertia.mass
+        moment += inertia.mass * c
+    return L, moment / mass
 
 
 def test_impact_map_matches_full_order_impacts(library, robot):

@@ -381,3 +381,37 @@ def test_two_step_horizon_predicts_through_the_impact(nominal):
     unperturbed = np.array(through_next_step(theta, L))
     # rows kept: next-end θ (row 2) then next-end L (row 3)
     np.testing.assert_allclose(qp.a, perturbed - unperturbed, rtol=0.02, atol=1e-4)
+
+
+@pytest.mark.parametrize("horizon_steps", [1, 2])
+def test_a_sole_lever_bounds_the_moment_about_the_sole_too(nominal, horizon_steps):
+    """With λ*(s) given, u stays within ±ū and u + λ*(s) within ±s̄ at wild states, and the
+    planned moments of every interval respect both; without it only ±ū applies."""
+    from dataclasses import replace
+
+    lever = 15.0 * np.cos(np.pi * nominal.s)  # +15 N·m at touchdown, −15 at lift-off
+    levered = replace(nominal, sole_lever_nm=lever)
+    controller = built(levered, torque_bound_nm=23.0, sole_moment_bound_nm=20.0,
+                       horizon_steps=horizon_steps)  # fmt: skip
+    rng = np.random.default_rng(5)
+    pushed_to_a_sole_bound = 0
+    for _ in range(300):
+        s = float(rng.uniform(0.0, 0.999))
+        c = float(np.interp(s, levered.s, lever))
+        assert controller.bounds_at(s) == pytest.approx(
+            (max(-23.0, -20.0 - c), min(23.0, 20.0 - c))
+        )
+        theta, L, _ = controller.nominal_at(s)
+        result = controller.solve((theta + rng.uniform(-0.4, 0.4), L + rng.uniform(-30, 30)), s)
+        assert not result.fallback
+        assert abs(result.u_nm) <= 23.0 + 1e-9
+        assert abs(result.u_nm + c) <= 20.0 + 1e-9
+        pushed_to_a_sole_bound += abs(abs(result.u_nm + c) - 20.0) < 1e-9 and abs(c) > 3.0
+    assert pushed_to_a_sole_bound > 10  # the sole's bound is the active one in those states
+    assert built(nominal, sole_moment_bound_nm=1.0).bounds_at(0.3) == (-23.0, 23.0)
+    step = mpc_module.LinearizedStep(levered, 20, 23.0, 20.0)
+    midpoints = (np.arange(20) + 0.5) / 20
+    c = np.interp(midpoints, levered.s, lever)
+    u = np.interp(midpoints, levered.s, levered.u_nm)
+    np.testing.assert_allclose(step.lo + u, np.maximum(-23.0, -20.0 - c))
+    np.testing.assert_allclose(step.hi + u, np.minimum(23.0, 20.0 - c))

@@ -52,6 +52,8 @@ BAD_INPUTS = [
     ("inspect-library", ["inspect", "no_such_library"]),
     ("inspect-not-a-library", ["inspect", "a_file"]),
     ("validate-library", ["validate", "no_such_library"]),
+    ("refresh-alip-library", ["refresh-alip", "no_such_library"]),
+    ("refresh-alip-not-a-library", ["refresh-alip", "a_file"]),
     ("plot-gait", ["plot", "walking", "--gait", "nope"]),
     ("plot-out-dir-is-a-file", ["plot", "walking", "--out-dir", "a_file"]),
     ("plot-out-dir-unwritable", ["plot", "walking", "--out-dir", "/proc/plots"]),

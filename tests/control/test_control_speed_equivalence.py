@@ -426,9 +426,10 @@ class ReferenceMPC:
         T = nominal.step_duration_s
         self.N = max(1, round(T / config.dt_s))
         self.h, self.T = T / self.N, T
-        self.current = LinearizedStep(nominal, self.N, config.torque_bound_nm)
+        bounds = (config.torque_bound_nm, config.sole_moment_bound_nm)
+        self.current = LinearizedStep(nominal, self.N, *bounds)
         if config.horizon_steps == 2:
-            following = LinearizedStep(nominal.next_step(), self.N, config.torque_bound_nm)
+            following = LinearizedStep(nominal.next_step(), self.N, *bounds)
             J = impact_jacobian(
                 nominal.theta_rad[-1],
                 nominal.L[-1],
@@ -462,9 +463,9 @@ class ReferenceMPC:
             duration += h
             rest += 1
         sens_end = np.column_stack([first, cur.end_sensitivity[:, rest:]])
-        bound = cfg.torque_bound_nm
-        lo = np.concatenate([[-bound - u_nom], cur.lo[rest:]])
-        hi = np.concatenate([[bound - u_nom], cur.hi[rest:]])
+        low, high = self.bounds(s)
+        lo = np.concatenate([[low - u_nom], cur.lo[rest:]])
+        hi = np.concatenate([[high - u_nom], cur.hi[rest:]])
         d = np.concatenate(
             [[cfg.torque_weight * duration], np.full(N - rest, cfg.torque_weight * h)]
         )
@@ -499,8 +500,17 @@ class ReferenceMPC:
         self.mu = solution.mu
         n_cur = sens_end.shape[1]
         predicted = float(self.nominal.L[-1] + offset_end[1] + sens_end[1] @ solution.u[:n_cur])
-        bound = cfg.torque_bound_nm
-        return min(max(u_nom + float(solution.u[0]), -bound), bound), predicted, solution.iterations
+        low, high = self.bounds(s)
+        return min(max(u_nom + float(solution.u[0]), low), high), predicted, solution.iterations
+
+    def bounds(self, s: float) -> tuple[float, float]:
+        """±ū on u and, with the nominal's sole lever λ*, ±s̄ on u + λ*(s)."""
+        bound, lever = self.config.torque_bound_nm, self.nominal.sole_lever_nm
+        if lever is None:
+            return -bound, bound
+        c = float(np.interp(s, self.nominal.s, lever))
+        sole = self.config.sole_moment_bound_nm
+        return max(-bound, -sole - c), min(bound, sole - c)
 
 
 def _nominals():

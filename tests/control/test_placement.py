@@ -181,14 +181,17 @@ def test_on_flat_ground_the_impact_aware_law_is_the_textbook_one():
 
 def test_the_landing_is_the_gaits_end_of_step_by_its_outputs_and_finite_differences():
     """The shipped 20° gait at 1.5 m/s: the landing's CoM height and foot rise are the stored
-    com_height and swing_foot_z outputs at the end of the step, and its CoM velocity is the
-    finite difference of the CoM over the last two samples (positions only)."""
+    com_height and swing_foot_z outputs at the end of the step, taken from the feet's sagittal
+    ALIP pivots (the CoM height less the pivot's height above the sole midpoint; the rise the
+    same with both feet on the slope, to 2 mm), and its CoM velocity is the finite difference
+    of the CoM over the last two samples (positions only)."""
     import pinocchio as pin
 
     from gaitlib.control.config import WalkingConfig
     from gaitlib.control.gaits import ControlGait
     from gaitlib.library import GaitLibrary
     from gaitlib.model.cassie import load_cassie
+    from gaitlib.model.pivot import alip_pivot
 
     robot = load_cassie()
     library = GaitLibrary.open(Path(__file__).resolve().parents[2] / "library" / "walking.h5")
@@ -198,9 +201,13 @@ def test_the_landing_is_the_gaits_end_of_step_by_its_outputs_and_finite_differen
     for domain in record.domains:
         landing = gait.domains[domain.stance].landing
         outputs = np.asarray(domain.extras["outputs"])
-        assert landing.height_m == pytest.approx(outputs[-1, 4], abs=1e-6)
-        assert landing.rise_m == pytest.approx(outputs[-1, 7], abs=1e-6)
         q, t = np.asarray(domain.q), np.asarray(domain.t)
+        pin.framesForwardKinematics(model, data, q[-1])
+        sole = data.oMf[model.getFrameId(domain.contact_frame)].translation
+        above = alip_pivot(robot, domain.contact_frame).world_of(model, data)[2] - sole[2]
+        assert 0.04 < above < 0.06
+        assert landing.height_m == pytest.approx(outputs[-1, 4] - above, abs=1e-6)
+        assert landing.rise_m == pytest.approx(outputs[-1, 7], abs=2e-3)
         com = [pin.centerOfMass(model, data, q[k]).copy() for k in (-2, -1)]
         velocity = (com[1] - com[0]) / (t[-1] - t[-2])
         assert landing.vh_mps == pytest.approx(velocity[0], abs=0.05)

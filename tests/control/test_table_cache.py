@@ -38,3 +38,14 @@ def test_an_unreadable_entry_is_rebuilt_not_loaded(cache):
     rebuilt = placement_table(step, GRID)
     np.testing.assert_array_equal(rebuilt.y_des_m, built.y_des_m)
     assert entry.read_bytes() != b"not a table"
+
+
+def test_the_alip_pivot_is_part_of_the_key(cache, monkeypatch):
+    """Another pivot name gives another entry (tables about another point are not reused)."""
+    import gaitlib.control.table_cache as table_cache
+
+    step = synthetic_gait(SyntheticGaitSpec(n_samples=11)).lateral
+    placement_table(step, GRID)
+    monkeypatch.setattr(table_cache, "PIVOT_NAME", "sole-midpoint")
+    placement_table(step, GRID)
+    assert len(list(cache.glob("*.npz"))) == 2
