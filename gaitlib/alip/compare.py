@@ -1,7 +1,7 @@
 """Full-order gaits against the ALIP: angular momentum and CoM angle along each domain.
 
 The paper (robust-walking-paper, "Nominal Periodic Orbit", Fig. 2) compares the angular
-momentum about the stance contact and the CoM angle of the optimized full-order gaits with the
+momentum about the stance pivots and the CoM angle of the optimized full-order gaits with the
 variable-height ALIP. :func:`compare_gait` does the same for a
 :class:`~gaitlib.library.GaitRecord`: per domain and plane, the full-order (θ_c, L) of
 :func:`~gaitlib.alip.gait_samples.domain_samples`, and the ALIP integrated from the domain's

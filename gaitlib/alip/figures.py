@@ -50,7 +50,7 @@ def save_figure(figure: Figure, path: Path | str, dpi: int = 110) -> Path:
 def frost_vs_alip_figure(comparison: GaitComparison) -> Figure:
     """Like the paper's Fig. 2: angular momentum and CoM angle, full order vs ALIP.
 
-    Rows: sagittal and lateral plane; columns: L about the stance contact and θ_c. Solid: the
+    Rows: sagittal and lateral plane; columns: L about the stance pivot and θ_c. Solid: the
     optimized full-order gait; dashed: the ALIP integrated from each domain's first sample with
     the gait's r_c(t) and ankle moment.
     """
@@ -278,7 +278,7 @@ def mpc_responses_figure(
         torque.axhline(bound, color="tab:red", ls=":", lw=1.5)
     torque.plot([], [], color="tab:red", ls=":", label=f"QP bound ±{torque_bound_nm:g} N·m")
     torque.set_xlabel("step phase s [-]")
-    torque.set_ylabel("ankle moment about the contact u [N·m]")
+    torque.set_ylabel("ankle moment about the pivot u [N·m]")
     at = f" at s = {responses[0].start_phase:g}" if responses else ""
     torque.set_title(f"MPC torque after a perturbation of L{at}")
     torque.grid(alpha=0.3)

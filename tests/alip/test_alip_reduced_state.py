@@ -173,3 +173,32 @@ def test_the_controller_s_world_planes_equal_reduced_state(humanoid):
         )
         rho = data.com[0] - contact
         assert moving.L_sagittal - planes.L_sagittal == pytest.approx(mass * rho[2] * -0.7)
+
+
+def test_a_lateral_point_of_its_own_changes_only_the_lateral_plane(humanoid):
+    """With ``lateral_point_world`` the lateral plane is reduced_state about that point and the
+    sagittal plane about the contact point, in reduced_state and in world_planes alike."""
+    data = humanoid.createData()
+    rng = np.random.default_rng(11)
+    for q, v, contact in random_states(humanoid, 5, seed=13):
+        other = contact + rng.uniform(-0.1, 0.1, 3)
+        both = reduced_state(humanoid, data, q, v, contact, lateral_point_world=other)
+        about_contact = reduced_state(humanoid, data, q, v, contact)
+        about_other = reduced_state(humanoid, data, q, v, other)
+        assert both.sagittal == about_contact.sagittal
+        for name in ("theta_rad", "L", "r_m", "rdot_mps"):
+            assert getattr(both.lateral, name) == pytest.approx(
+                getattr(about_other.lateral, name), rel=1e-12, abs=1e-12
+            )
+        momentum = pin.computeCentroidalMomentum(humanoid, data, q, v)
+        mass = float(data.mass[0])
+        planes = world_planes(
+            mass, data.com[0], momentum.linear / mass, momentum.angular, contact, np.zeros(3),
+            other,
+        )  # fmt: skip
+        assert planes.L_sagittal == pytest.approx(about_contact.sagittal.L, rel=1e-12, abs=1e-12)
+        assert planes.L_lateral == pytest.approx(about_other.lateral.L, rel=1e-12, abs=1e-12)
+        assert planes.theta_lateral_rad == pytest.approx(about_other.lateral.theta_rad, abs=1e-12)
+        assert planes.r_lateral_m == pytest.approx(about_other.lateral.r_m, abs=1e-12)
+    with pytest.raises(ConfigError, match="lateral_point_world"):
+        reduced_state(humanoid, data, q, v, contact, lateral_point_world=(0.0, np.nan, 0.0))
