@@ -396,10 +396,8 @@ def _cmd_experiments(args: argparse.Namespace) -> int:
     from gaitlib.sim.experiments import run_experiments
 
     rows_chosen = len(set(args.only)) if args.only else len(known)
-    bar = ScenarioProgress(
-        rows_chosen * seeds, enabled=progress_enabled(args.quiet), desc="runs", unit="run"
-    )
-    with bar:
+    enabled = progress_enabled(args.quiet)
+    with ScenarioProgress(rows_chosen * seeds, enabled=enabled, desc="runs", unit="run") as bar:
 
         def log(line: str) -> None:
             if not args.quiet:

@@ -65,8 +65,7 @@ from gaitlib.side import SIDES, Side
 
 __all__ = ["ControllerStatus", "WalkingController", "joint_torques"]
 
-# Plain ints: indexing an array with an IntEnum member goes through __index__ every time.
-_X, _Y = int(Output.SWING_FOOT_X), int(Output.SWING_FOOT_Y)
+_X, _Y = int(Output.SWING_FOOT_X), int(Output.SWING_FOOT_Y)  # ints index faster
 _STANCE_YAW, _SWING_YAW = int(Output.STANCE_HIP_YAW), int(Output.SWING_HIP_YAW)
 
 
@@ -293,9 +292,8 @@ class WalkingController:
         return self.dynamics.evaluate(q, v, stance, dynamics=self.tracker.needs_dynamics)
 
     def _alip(self, out: OutputState):
-        """ALIP coordinates about the stance foot's points (:mod:`gaitlib.model.pivot`; world x
-        forward, z up) relative to the surface under them (a belt's velocity), and the CoM
-        speed along the estimated slope [m/s]."""
+        """ALIP coordinates about the stance foot's pivots (:mod:`gaitlib.model.pivot`), relative
+        to the surface under them, and the CoM speed along the estimated slope [m/s]."""
         p = out.stance_point_world_m  # the lateral plane's point, the sagittal's on the toe axis
         planes = world_planes(
             self._mass, out.com_world_m, out.com_velocity_world_mps, out.angular_momentum_about_com,
