@@ -205,3 +205,18 @@ def test_list_prints_the_shipped_scenarios_from_an_empty_folder(empty_cwd):
     """`gaitlib list scenarios` names standing_flat without a checkout in the working dir."""
     result = _run("list", "scenarios", cwd=empty_cwd)
     assert result.returncode == 0 and "standing_flat" in result.stdout.split(), result.stderr
+
+
+def test_python_dash_m_gaitlib_is_the_same_command_line(empty_cwd):
+    """`python -m gaitlib` runs the console script's main(): same output, same exit codes."""
+    env = dict(os.environ, PYTHONPATH=str(Path(gaitlib.__file__).resolve().parents[1]))
+    ok = subprocess.run(
+        [sys.executable, "-m", "gaitlib", "list", "scenarios"],
+        cwd=empty_cwd, env=env, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert ok.returncode == 0 and "standing_flat" in ok.stdout.split(), ok.stderr
+    bad = subprocess.run(
+        [sys.executable, "-m", "gaitlib", "list", "no-such-kind"],
+        cwd=empty_cwd, env=env, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert bad.returncode == EXIT_USAGE and len(bad.stderr.strip().splitlines()) == 1, bad.stderr
