@@ -2,8 +2,10 @@
 
 A :class:`GaitBackend` solves and verifies one gait into a library record. Each worker process
 keeps one per factory (:func:`backend_for`), with its caches: the robot model, one built
-:class:`~gaitlib.optimization.problem.GaitProblem` per problem structure (re-aimed with
-``retarget``, so a worker sets a problem up once, not per gait) and its last few solutions.
+:class:`~gaitlib.optimization.problem.GaitProblem` per problem structure, coarse and fine
+(re-aimed with ``retarget``; its solver is the compiled NLP the worker loads from the user cache,
+:mod:`gaitlib.optimization.compiled_nlp`, so no worker builds its own) and its last few
+solutions.
 :class:`OptimizerBackend` is the real one (IPOPT); tests pass a fake factory.
 
 CasADi and IPOPT are imported when the first gait is solved, not at import time: the client
@@ -102,15 +104,16 @@ class _Optimizer:
 
     def solve_gait(self, task: GaitTask, warm: GaitRecord | None) -> GaitRecord:
         from gaitlib.generation.records import solution_from_record, to_gait_record
-        from gaitlib.optimization.solve import optimize_gait, solve
+        from gaitlib.optimization.solve import solve
 
         spec = task.spec
         problem = self.problem(spec)
         if warm is None:
             start = None
             if spec.nodes > self.coarse_nodes:
-                coarse = replace(spec, nodes=self.coarse_nodes)
-                start = optimize_gait(coarse, robot=self.robot, verbose=False)
+                coarse = self.problem(replace(spec, nodes=self.coarse_nodes))
+                coarse.retarget(spec.incline_deg, spec.speed_mps)
+                start = solve(coarse, verbose=False)
         elif warm.gait_id in self._solutions:
             start = self._solutions[warm.gait_id]
         else:

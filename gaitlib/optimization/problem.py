@@ -69,6 +69,7 @@ class GaitProblem:
     phases: np.ndarray  # (nodes,) phase of each node for the time-based phase
     params: dict = field(default_factory=dict)  # operating-point parameters of the NLP
     solver_options: dict | None = None  # set by solve(); a solver is reused while unchanged
+    nlp_solver: object | None = None  # the compiled NLP's solver (solve(compiled=True))
 
     def retarget(self, incline_deg: float, speed_mps: float) -> None:
         """Aim the same NLP at another incline and speed (no rebuild, no solver set-up).

@@ -100,6 +100,7 @@ def solve(
     warm_start: GaitSolution | None = None,
     *,
     verbose: bool | None = None,
+    compiled: bool = True,
 ) -> GaitSolution:
     """Run IPOPT on ``problem`` and return the solution.
 
@@ -108,6 +109,9 @@ def solve(
         warm_start: A solution (e.g. of a nearby incline or speed) to start from instead of
             the kinematic guess.
         verbose: Print IPOPT's iteration log (default: ``spec.solver.print_level > 0``).
+        compiled: Solve the NLP compiled once per problem structure and cached
+            (:mod:`gaitlib.optimization.compiled_nlp`); ``False`` solves through CasADi's Opti
+            stack with the graph expanded in memory (the reference path, same optimum).
 
     Raises:
         GaitSolveError: IPOPT did not converge.
@@ -132,6 +136,34 @@ def solve(
     }
     if warm_start is not None:  # start close to the optimum: small barrier, keep the point
         ipopt.update({"mu_init": 1e-4, "warm_start_init_point": "yes", "bound_push": 1e-6})
+    if compiled:
+        value, stats, failed, setup_s = _solve_compiled(problem, ipopt)
+    else:
+        value, stats, failed = _solve_opti(problem, ipopt)
+    wall = time.perf_counter() - t0
+    if not compiled:
+        setup_s = max(wall - float(stats.get("t_wall_total", wall)), 0.0)
+    status = str(stats.get("return_status", "unknown"))
+    violations = constraint_violations(problem, value)
+    worst_group = max(violations, key=violations.get)
+    iterations = int(stats.get("iter_count", -1))
+    if failed is not None or status not in SUCCESS:
+        raise GaitSolveError(status, worst_group, violations[worst_group], iterations) from failed
+    solver_stats = SolverStats(
+        status=status,
+        success=True,
+        iterations=iterations,
+        wall_time_s=wall,
+        setup_time_s=setup_s,
+        objective=float(value(problem.cost)),
+        max_constraint_violation=violations[worst_group],
+        worst_group=worst_group,
+    )
+    return _extract(problem, value, solver_stats)
+
+
+def _solve_opti(problem: GaitProblem, ipopt: dict):
+    """The reference path: Opti expands the whole NLP and differentiates it in memory."""
     if problem.solver_options != ipopt:  # set-up (expansion, derivatives) only when needed
         problem.opti.solver(
             "ipopt",
@@ -151,25 +183,40 @@ def solve(
     except RuntimeError as err:
         failed = err
         value = problem.opti.debug.value
-    stats = problem.opti.stats()
-    wall = time.perf_counter() - t0
-    status = str(stats.get("return_status", "unknown"))
-    violations = constraint_violations(problem, value)
-    worst_group = max(violations, key=violations.get)
-    iterations = int(stats.get("iter_count", -1))
-    if failed is not None or status not in SUCCESS:
-        raise GaitSolveError(status, worst_group, violations[worst_group], iterations) from failed
-    solver_stats = SolverStats(
-        status=status,
-        success=True,
-        iterations=iterations,
-        wall_time_s=wall,
-        setup_time_s=max(wall - float(stats.get("t_wall_total", wall)), 0.0),
-        objective=float(value(problem.cost)),
-        max_constraint_violation=violations[worst_group],
-        worst_group=worst_group,
-    )
-    return _extract(problem, value, solver_stats)
+    return value, problem.opti.stats(), failed
+
+
+def _solve_compiled(problem: GaitProblem, ipopt: dict):
+    """IPOPT on the cached compiled NLP, fed the Opti problem's guess, parameters and bounds."""
+    from gaitlib.optimization.compiled_nlp import nlp_solver
+
+    setup_s = 0.0
+    if problem.nlp_solver is None or problem.solver_options != ipopt:
+        started = time.perf_counter()
+        problem.nlp_solver, _ = nlp_solver(problem, ipopt)
+        problem.solver_options = dict(ipopt)
+        setup_s = time.perf_counter() - started
+    opti = problem.opti
+    parameters = opti.value_parameters()
+    failed = None
+    try:
+        result = problem.nlp_solver(
+            x0=opti.value(opti.x, opti.initial()),
+            p=opti.value(opti.p, parameters),
+            lbg=opti.value(opti.lbg, parameters),
+            ubg=opti.value(opti.ubg, parameters),
+        )
+    except RuntimeError as err:
+        failed, result = err, None
+    stats = problem.nlp_solver.stats()
+    x = result["x"] if result is not None else opti.value(opti.x, opti.initial())
+    p = opti.value(opti.p, parameters)
+
+    def value(expr):
+        out = ca.Function("value", [opti.x, opti.p], [expr])(x, p)
+        return float(out) if out.numel() == 1 else out.full()
+
+    return value, stats, failed, setup_s
 
 
 def _extract(problem: GaitProblem, value: Callable, stats: SolverStats) -> GaitSolution:

@@ -1,0 +1,39 @@
+"""The compiled, cached NLP is the same NLP as the reference Opti path (same optimum)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gaitlib.optimization import compiled_nlp
+from gaitlib.optimization.problem import build_gait_problem
+from gaitlib.optimization.solve import solve
+from gaitlib.optimization.spec import GaitSpec, SolverOptions
+
+QUIET = SolverOptions(print_level=0)
+
+
+def test_structure_key_ignores_the_operating_point_but_not_the_mesh(robot):
+    """One library serves every incline and speed; another mesh or cost weight is another key."""
+    base = build_gait_problem(GaitSpec(incline_deg=0.0, speed_mps=0.5, nodes=3), robot)
+    other_point = build_gait_problem(GaitSpec(incline_deg=15.0, speed_mps=1.5, nodes=3), robot)
+    other_mesh = build_gait_problem(GaitSpec(nodes=4), robot)
+    key = compiled_nlp.structure_key
+    assert key(base) == key(other_point)
+    assert key(base) != key(other_mesh)
+    base.retarget(12.0, 1.0)
+    assert key(base) == key(other_point)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("incline_deg", "speed_mps"), [(0.0, 0.5), (12.0, 0.8)])
+def test_compiled_solve_reaches_the_reference_optimum(robot, incline_deg, speed_mps):
+    """Same start, same IPOPT options: the compiled NLP and the expanded Opti NLP agree."""
+    spec = GaitSpec(incline_deg=incline_deg, speed_mps=speed_mps, nodes=3, solver=QUIET)
+    reference = solve(build_gait_problem(spec, robot), compiled=False)
+    fast = solve(build_gait_problem(spec, robot), compiled=True)
+    assert fast.stats.objective == pytest.approx(reference.stats.objective, rel=1e-6)
+    for a, b in zip(fast.domains, reference.domains, strict=True):
+        np.testing.assert_allclose(a.q, b.q, atol=1e-5)
+        np.testing.assert_allclose(a.tau, b.tau, atol=1e-3)
+    assert fast.verify().passed
