@@ -1,11 +1,11 @@
 """Library build throughput: gaits per minute with 1 and 2 Dask workers, and warm vs cold starts.
 
-The build runs ``recipes/grid_5x5.toml`` (5 inclines × 5 speeds, coarse mesh ``nodes = 5`` so
-that 25 solves stay feasible on a 2-core machine) twice, with 1 worker (in-process) and with 2
-(a local Dask cluster), each into a fresh file. Then, on one warmed-up problem (set-up excluded
-from both sides), the gaits of the first row of the snake order are solved cold (kinematic
-guess) and warm (each from its predecessor); the first gait of the row is cold in both and is
-left out of the comparison.
+The build runs ``recipes/grid_5x5.toml`` (5 inclines × 5 speeds at the default mesh, 10
+intervals per step) twice, with 1 worker (in-process) and with 2 (a local Dask cluster), each
+into a fresh file. Every worker loads the compiled NLPs from the user cache (a first run
+compiles them once, before the timed builds). Then the gaits of the first row of the snake order
+are solved cold (coarse solve, then the full mesh) and warm (each from its predecessor); the
+first gait of the row is cold in both and is left out of the comparison.
 
 Run from the repository root (this takes many minutes)::
 
@@ -31,7 +31,6 @@ REDUCED_RECIPE = """
 name = "grid_2x2"
 [defaults]
 step_duration_s = 0.4
-nodes = 5
 [defaults.solver]
 print_level = 0
 [grid]
@@ -57,6 +56,21 @@ def build_throughput(recipe: Path, workers: int, out_dir: Path) -> dict[str, flo
     }
 
 
+def warm_cache(recipe: Path) -> None:
+    """Compiles the recipe's NLPs (coarse and fine) into the user cache if they are not there."""
+    from dataclasses import replace
+
+    from gaitlib.generation.recipe import load_recipe
+    from gaitlib.model.cassie import load_cassie
+    from gaitlib.optimization.compiled_nlp import compiled_nlp
+    from gaitlib.optimization.problem import build_gait_problem
+
+    spec = load_recipe(recipe).gaits[0].spec
+    robot = load_cassie()
+    for stage in (replace(spec, nodes=5), spec):
+        compiled_nlp(build_gait_problem(stage, robot))
+
+
 def warm_vs_cold(recipe: Path, n_gaits: int) -> dict[str, float]:
     """Cold and warm solves of the first ``n_gaits`` of the build order, set-up excluded."""
     from gaitlib.generation import GaitTask, OptimizerBackend, order_points, run_gait
@@ -65,7 +79,7 @@ def warm_vs_cold(recipe: Path, n_gaits: int) -> dict[str, float]:
     parsed = load_recipe(recipe)
     order = [parsed.gaits[i] for i in order_points([g.point for g in parsed.gaits])][:n_gaits]
     tasks = [GaitTask(g.gait_id, g.spec, parsed.sha256) for g in order]
-    factory = OptimizerBackend(coarse_nodes=99)  # a cold start is one kinematic-guess solve
+    factory = OptimizerBackend()  # a cold start: coarse solve, then the full mesh
     first = run_gait(tasks[0], None, factory)  # pays the solver set-up; cold in both runs
     if not first.ok:
         raise SystemExit(f"the first gait failed: {first.reason}")
@@ -108,12 +122,13 @@ def main() -> None:
         from gaitlib.generation.recipe import load_recipe
 
         n_gaits = len(load_recipe(recipe).gaits)
+        warm_cache(recipe)
         runs = [build_throughput(recipe, int(w), tmp_dir) for w in args.workers.split(",")]
         t0 = time.perf_counter()
         starts = warm_vs_cold(recipe, row)
         starts_wall = time.perf_counter() - t0
 
-    print(f"build of {recipe.name}: {n_gaits} gaits, nodes = 5, machine: {os.cpu_count()} cores,")
+    print(f"build of {recipe.name}: {n_gaits} gaits, nodes = 10, machine: {os.cpu_count()} cores,")
     print(f"{platform.processor() or platform.machine()}, Python {platform.python_version()}")
     print(f"{'workers':>7}  {'solved':>6}  {'failed':>6}  {'wall [s]':>9}  {'gaits/min':>9}  "
           f"{'mean iter':>9}")  # fmt: skip
@@ -139,7 +154,10 @@ def main() -> None:
     )
     summary = {
         "gaits": n_gaits,
-        "nodes": 5,
+        "nodes": 10,
+        "loadavg_1min": float(Path("/proc/loadavg").read_text().split()[0])
+        if Path("/proc/loadavg").exists()
+        else None,
         "cpu_count": os.cpu_count(),
         **{f"gaits_per_min_{r['workers']}_workers": round(r["gaits_per_min"], 3) for r in runs},
         **{f"build_wall_time_{r['workers']}_workers_s": round(r["wall_time_s"], 1) for r in runs},

@@ -21,13 +21,13 @@ def error_of(text: str) -> RecipeError:
 
 
 def test_shipped_recipes_are_valid_and_hold_the_expected_gaits():
-    """paper.toml holds marching plus 0/4/8/15/20 deg at 0.5 m/s; grid_5x5.toml 25 gaits."""
+    """paper.toml holds marching plus 0/4/8/15/20 deg at 0.5 m/s; grid_5x5 25 (mesh 10)."""
     paper = load_recipe(ROOT / "recipes" / "paper.toml")
     points = sorted(g.point for g in paper.gaits)
     assert points == [(0, 0), (0, 0.5), (4, 0.5), (8, 0.5), (15, 0.5), (20, 0.5)]
     assert all(g.spec.step_duration_s == 0.4 and g.spec.nodes == 10 for g in paper.gaits)
     grid = load_recipe(ROOT / "recipes" / "grid_5x5.toml")
-    assert len(grid.gaits) == 25 and {g.spec.nodes for g in grid.gaits} == {5}
+    assert len(grid.gaits) == 25 and {g.spec.nodes for g in grid.gaits} == {10}
     assert sorted({g.point[1] for g in grid.gaits}) == pytest.approx([0.2, 0.4, 0.6, 0.8, 1.0])
 
 
