@@ -16,6 +16,7 @@ parameters. Measurements behind the choices: ``docs/decisions/0600-nlp-build-onc
 from __future__ import annotations
 
 import fcntl
+import functools
 import hashlib
 import importlib.metadata
 import importlib.util
@@ -67,6 +68,15 @@ class NlpBuildError(GaitlibError):
         )
 
 
+@functools.cache
+def _source_digests() -> tuple[str, ...]:
+    """Hashes of the graph's sources as this process first read them (not later edits)."""
+    return tuple(
+        hashlib.sha256(Path(importlib.util.find_spec(m).origin).read_bytes()).hexdigest()
+        for m in _SOURCES
+    )
+
+
 def structure_key(problem: GaitProblem) -> str:
     """Hash of everything the NLP's functions depend on (not the incline, speed or IPOPT options).
 
@@ -80,17 +90,13 @@ def structure_key(problem: GaitProblem) -> str:
         if k not in ("incline_deg", "speed_mps") and not k.startswith("solver.")
     }
     robot = problem.robot
-    sources = [
-        hashlib.sha256(Path(importlib.util.find_spec(m).origin).read_bytes()).hexdigest()
-        for m in _SOURCES
-    ]
     key = {
         "settings": settings,
         "domains": [d.stance.value for d in problem.system.domains],
         "urdf_sha256": robot.urdf_sha256,
         "armature": [float(a) for a in robot.armature],
         "sizes": [problem.n_variables, problem.n_constraints],
-        "sources": sources,
+        "sources": _source_digests(),
         "casadi": importlib.metadata.version("casadi"),
         "machine": platform.machine(),
         "flags": [*CC_FLAGS, MAX_DIRECTIONS, GENERATOR_VERSION],

@@ -37,3 +37,16 @@ def test_compiled_solve_reaches_the_reference_optimum(robot, incline_deg, speed_
         np.testing.assert_allclose(a.q, b.q, atol=1e-5)
         np.testing.assert_allclose(a.tau, b.tau, atol=1e-3)
     assert fast.verify().passed
+
+
+def test_a_failed_compile_raises_nlp_build_error_and_leaves_no_library(
+    robot, tmp_path, monkeypatch
+):
+    """Without a C compiler: NlpBuildError naming the command, and nothing in the cache."""
+    monkeypatch.setenv("GAITLIB_CACHE_DIR", str(tmp_path))
+    monkeypatch.setenv("PATH", "")  # no gcc
+    problem = build_gait_problem(GaitSpec(nodes=3), robot)
+    with pytest.raises(compiled_nlp.NlpBuildError, match="gcc"):
+        compiled_nlp.compiled_nlp(problem, log=lambda line: None)
+    folder = tmp_path / compiled_nlp.KIND
+    assert not list(folder.glob("*.so")) and not list(folder.glob(".build-*"))
