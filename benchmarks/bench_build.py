@@ -17,6 +17,10 @@ The last line printed is one JSON object; its keys carry the units.
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("GAITLIB_NLP", "compiled")  # what these benchmarks measure (decision 0600)
+
 import argparse
 import json
 import os

@@ -16,6 +16,10 @@ Prints a table and, as its last line, one JSON object of the figures (units in t
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("GAITLIB_NLP", "compiled")  # what these benchmarks measure (decision 0600)
+
 import argparse
 import json
 import os

@@ -8,6 +8,7 @@ which names IPOPT's status and the constraint group with the largest violation.
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -16,6 +17,7 @@ import casadi as ca
 import numpy as np
 
 from gaitlib.bezier import fit
+from gaitlib.errors import ConfigError
 from gaitlib.model.cassie import CassieModel, load_cassie
 from gaitlib.model.symbolic import GRAVITY
 from gaitlib.optimization.errors import GaitSolveError
@@ -95,12 +97,20 @@ def constraint_violations(problem: GaitProblem, value: Callable) -> dict[str, fl
     return out
 
 
+def nlp_path_from_environment() -> str:
+    """``GAITLIB_NLP``: ``expanded`` (default) or ``compiled`` (decision 0600)."""
+    value = os.environ.get("GAITLIB_NLP", "expanded").strip().lower() or "expanded"
+    if value not in ("expanded", "compiled"):
+        raise ConfigError("GAITLIB_NLP", value, "'expanded' or 'compiled'")
+    return value
+
+
 def solve(
     problem: GaitProblem,
     warm_start: GaitSolution | None = None,
     *,
     verbose: bool | None = None,
-    compiled: bool = True,
+    compiled: bool | None = None,
 ) -> GaitSolution:
     """Run IPOPT on ``problem`` and return the solution.
 
@@ -110,12 +120,17 @@ def solve(
             the kinematic guess.
         verbose: Print IPOPT's iteration log (default: ``spec.solver.print_level > 0``).
         compiled: Solve the NLP compiled once per problem structure and cached
-            (:mod:`gaitlib.optimization.compiled_nlp`); ``False`` solves through CasADi's Opti
-            stack with the graph expanded in memory (the reference path, same optimum).
+            (:mod:`gaitlib.optimization.compiled_nlp`: 190 MB instead of 2.8 GB, no per-process
+            set-up once cached, but minutes of gcc on first use and slower iterations at -O0);
+            ``False`` solves through CasADi's Opti stack with the graph expanded in memory (the
+            reference path, same optimum). ``None`` (default): compiled only when the
+            environment sets ``GAITLIB_NLP=compiled`` (decision 0600 says why).
 
     Raises:
         GaitSolveError: IPOPT did not converge.
     """
+    if compiled is None:
+        compiled = nlp_path_from_environment() == "compiled"
     spec = problem.spec
     opts = spec.solver
     t0 = time.perf_counter()

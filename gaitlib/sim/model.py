@@ -25,7 +25,6 @@ contact points) when the file has none: the standing pose and the standing contr
 from __future__ import annotations
 
 import hashlib
-import os
 import warnings
 from dataclasses import dataclass
 from functools import cache
@@ -34,6 +33,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from gaitlib.cache import write_atomic
 from gaitlib.errors import ModelError
 from gaitlib.model.source import cassie_description_dir, generated_model_dir
 from gaitlib.robot.conventions import AGILITY_CONVENTIONS_FILE, PelvisJoint, RobotConventions
@@ -387,7 +387,6 @@ def write_conventions(
         " ".join(filter(None, (origin, source_record(Path(robot_mjcf))))),
     )
     out = Path(out)
-    tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(conventions.to_toml(), encoding="utf-8")
-    os.replace(tmp, out)
+    text = conventions.to_toml()
+    write_atomic(out, lambda f: f.write(text.encode("utf-8")))
     return conventions, agreement

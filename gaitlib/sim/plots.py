@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import itertools
-import os
 from pathlib import Path
 
 import numpy as np
 
+from gaitlib.cache import write_atomic
 from gaitlib.sim.scenario import Scenario
 
 
@@ -27,10 +27,8 @@ def write_plots(
 
     def save(fig, name: str) -> None:
         fig.tight_layout()
-        tmp = out_dir / f".{name}.tmp.png"
-        fig.savefig(tmp, dpi=100)
+        write_atomic(out_dir / name, lambda f: fig.savefig(f, dpi=100, format="png"))
         plt.close(fig)
-        os.replace(tmp, out_dir / name)
         written.append(name)
 
     fig, (ax_h, ax_v) = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
@@ -138,9 +136,7 @@ def write_success_plots(out_dir: Path, runs: list[dict]) -> list[str]:
         ax.set_xlabel(label)
         ax.set_title(f"Monte Carlo: {len(runs)} perturbed runs of all rows run")
         fig.tight_layout()
-        tmp = out_dir / f".{name}.tmp.png"
-        fig.savefig(tmp, dpi=100)
+        write_atomic(out_dir / name, lambda f, fig=fig: fig.savefig(f, dpi=100, format="png"))
         plt.close(fig)
-        os.replace(tmp, out_dir / name)
         written.append(name)
     return written

@@ -20,9 +20,9 @@ units; see ``docs/simulation.md``), ``timeseries.csv`` (100 Hz), ``pelvis.png``,
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -31,6 +31,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from gaitlib.cache import write_atomic
 from gaitlib.control.interface import Controller
 from gaitlib.sim.actuation import ActuationDelay
 from gaitlib.sim.criteria import Thresholds, evaluate
@@ -115,11 +116,9 @@ class _Log:
 
 
 def write_text_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and :func:`os.replace` (no
+    """Write ``text`` (UTF-8) to ``path`` with :func:`gaitlib.cache.write_atomic` (no
     half-written file on failure)."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    write_atomic(path, lambda f: f.write(text.encode("utf-8")))
 
 
 def _write_json(path: Path, payload: dict) -> None:
@@ -397,12 +396,11 @@ def _metrics(scenario, cassie, controller_name, seed, log, fall, simulated, wall
 
 
 def _write_csv(path: Path, rows: list[list[float]]) -> None:
-    tmp = path.with_suffix(".csv.tmp")
-    with tmp.open("w", newline="", encoding="utf-8") as f:
-        writer = csv.writer(f)
-        writer.writerow(_COLUMNS)
-        writer.writerows([f"{v:.6g}" for v in row] for row in rows)
-    os.replace(tmp, path)
+    text = io.StringIO(newline="")
+    writer = csv.writer(text)
+    writer.writerow(_COLUMNS)
+    writer.writerows([f"{v:.6g}" for v in row] for row in rows)
+    write_text_atomic(path, text.getvalue())
 
 
 def simulate(

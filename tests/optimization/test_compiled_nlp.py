@@ -50,3 +50,17 @@ def test_a_failed_compile_raises_nlp_build_error_and_leaves_no_library(
         compiled_nlp.compiled_nlp(problem, log=lambda line: None)
     folder = tmp_path / compiled_nlp.KIND
     assert not list(folder.glob("*.so")) and not list(folder.glob(".build-*"))
+
+
+def test_the_nlp_path_comes_from_gaitlib_nlp(monkeypatch):
+    """Unset or `expanded`: the reference path; `compiled`: the cached NLP; else a ConfigError."""
+    from gaitlib.errors import ConfigError
+    from gaitlib.optimization.solve import nlp_path_from_environment
+
+    monkeypatch.delenv("GAITLIB_NLP", raising=False)
+    assert nlp_path_from_environment() == "expanded"
+    monkeypatch.setenv("GAITLIB_NLP", " Compiled ")
+    assert nlp_path_from_environment() == "compiled"
+    monkeypatch.setenv("GAITLIB_NLP", "fast")
+    with pytest.raises(ConfigError, match="GAITLIB_NLP"):
+        nlp_path_from_environment()
