@@ -9,6 +9,7 @@ and a reader that cannot use an entry rebuilds it. Deleting the folder is always
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import shutil
@@ -68,12 +69,25 @@ def digest(*parts: bytes | str) -> str:
 
 
 def write_atomic(path: Path, write) -> None:
-    """Write ``path`` by calling ``write(file)`` on a temporary file renamed into place."""
+    """Write ``path`` by calling ``write(file)`` on a temporary file renamed into place.
+
+    The file gets the permissions an ordinary ``open(path, "w")`` would give (``0o666`` less the
+    umask), not ``mkstemp``'s private ``0o600``: results are meant to be read by others.
+    """
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.chmod(tmp, _file_mode())
         with os.fdopen(fd, "wb") as f:
             write(f)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+@functools.cache
+def _file_mode() -> int:
+    """``0o666`` less the process's umask (read once: setting it back is not thread-safe)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
