@@ -12,7 +12,10 @@
   robot again and this foot swings once more, placed for a landing on the faster surface and
   not behind where it was (``docs/decisions/0006-boarding-step.md``). A foot carried by a
   surface moves steadily: a last half window of samples spread by more than Δv is an impact's
-  kick, not a boarding (``docs/decisions/0302-agility-model-differences.md``).
+  kick, not a boarding (``docs/decisions/0302-agility-model-differences.md``). No step is
+  checked after a partial carry: a stance foot that read faster than the surface before and
+  ended its step back at that surface's speed (a foot across a walkway's edge, whose reading is
+  neither surface's; ``docs/decisions/0013-partial-carry.md``).
 """
 
 from __future__ import annotations
@@ -28,6 +31,11 @@ from gaitlib.units import CONTROL_PERIOD_S
 __all__ = ["BoardingStep", "SurfaceChange", "SurfaceConfig", "SurfaceWatch"]
 
 _WINDOW_PHASES = (0.05, 0.25)
+# A step's stance foot that read more than _PARTIAL_CARRY_MPS faster than its speed from
+# _LATE_PHASE on, which is within _PARTIAL_CARRY_MPS of the surface before, was dragged and
+# then held (across a walkway's edge; decision 0013).
+_LATE_PHASE = 0.6
+_PARTIAL_CARRY_MPS = 0.1
 
 
 @dataclass(frozen=True)
@@ -101,8 +109,10 @@ class SurfaceWatch:
     def forget(self) -> None:
         """Clear what was learnt while walking."""
         self.surface_speed_mps: float | None = None
+        self._speed_before: float | None = None  # the reading of the step before
         self.floor_x_m: float | None = None  # world x the footholds may not land behind
         self._window: list[float] = []
+        self._late: list[float] = []  # this step's stance-foot speeds from _LATE_PHASE on
         self._pending_gain_mps = 0.0  # > 0: the next step start is a boarding step
         self._after_boarding = False
         self._board_speed_sum = 0.0
@@ -119,24 +129,39 @@ class SurfaceWatch:
         """
         gain, self._pending_gain_mps = self._pending_gain_mps, 0.0
         pair = gain > 0 or self._after_boarding
-        self._checking = self.config.boarding_speed_mps > 0 and not pair
+        self._checking = self.config.boarding_speed_mps > 0 and not pair and self._steady()
         self._board_speed_sum, self._board_ticks = 0.0, 0
         self._board_run.clear()
         if not pair:
             self.floor_x_m = None
         self._after_boarding = gain > 0
-        self._window = []
+        self._window, self._late = [], []
         return gain
+
+    def _steady(self) -> bool:
+        """False after a partial carry: the last step's stance foot read faster than the
+        surface before it, but ended that step at the earlier surface's speed. A foot landing
+        across a walkway's edge is dragged early in stance and then held by the ground, so its
+        reading is neither surface's and no boarding test can rest on it."""
+        speed, before, late = self.surface_speed_mps, self._speed_before, self._late
+        if speed is None or before is None or not late:
+            return True
+        held = float(np.median(late))
+        band = _PARTIAL_CARRY_MPS
+        return not (speed - held > band and abs(held - before) <= band)
 
     def observe(self, stance_speed_mps: float, phase: float) -> SurfaceChange | None:
         """One tick's stance-foot speed along world x [m/s]; a change, once per step."""
         window = self._window
+        if phase >= _LATE_PHASE:
+            self._late.append(stance_speed_mps)
         if _WINDOW_PHASES[0] <= phase <= _WINDOW_PHASES[1]:
             window.append(stance_speed_mps)
         elif phase > _WINDOW_PHASES[1] and window:
             speed = float(np.median(window))
             window.clear()
             previous, self.surface_speed_mps = self.surface_speed_mps, speed
+            self._speed_before = previous
             if previous is not None and abs(speed - previous) > self.config.change_mps:
                 return SurfaceChange(speed > previous, speed)
         return None

@@ -103,3 +103,28 @@ def test_boarding_is_off_at_zero_speed():
     watch.surface_speed_mps = 0.0
     watch.start_step()
     assert _first_candidate(watch, 2.0) is None
+
+
+def _full_step(watch: SurfaceWatch, speed_at) -> None:
+    """One whole step's ticks over s ∈ [0, 1] with stance-foot speed speed_at(s)."""
+    watch.start_step()
+    for s in np.linspace(0.0, 1.0, 201):
+        watch.observe(float(speed_at(s)), float(s))
+
+
+def test_after_a_foot_dragged_across_the_edge_and_held_the_next_step_is_not_checked():
+    """A stance foot dragged at 0.27 m/s while its surface is read (s ≤ 0.3), then held still
+    (heel on the ground; Agility's file at start −1.5 m, decision 0013): the next step's 0.75
+    m/s foot on the belt is no boarding candidate. The same foot carried steadily at 0.27 m/s,
+    standing still, or a ground foot slipping back late in stance (−0.35 m/s; gaitlib's 1.2 m/s
+    walkway, one step before the belt) leaves the next step checked."""
+    dragged = lambda s: 0.27 if s < 0.3 else 0.02  # noqa: E731
+    slipping = lambda s: 0.02 if s < 0.3 else -0.35  # noqa: E731
+    cases = ((dragged, False), (lambda s: 0.27, True), (lambda s: 0.0, True), (slipping, True))
+    for speed_at, checked in cases:
+        watch = SurfaceWatch(SurfaceConfig())
+        _full_step(watch, lambda s: 0.0)
+        _full_step(watch, speed_at)
+        watch.start_step()
+        found = _first_candidate(watch, (watch.surface_speed_mps or 0.0) + 0.5)
+        assert (found is not None) == checked
