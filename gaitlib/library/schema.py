@@ -85,12 +85,16 @@ class SchemaVersion(NamedTuple):
         return f"{self.major}.{self.minor}"
 
 
-SCHEMA_VERSION = SchemaVersion(1, 1)
+SCHEMA_VERSION = SchemaVersion(2, 0)
 """The version this gaitlib writes.
 
+2.0: the optional ``alip/*`` extras are about the pivots of ``gaitlib.model.pivot`` (sagittal: the
+stance toe axis) and ``alip_pivot_world`` is added; a 1.x file's extras may be about the sole
+midpoint, so a 1.x reader must not take a 2.0 file's for its own. This reader still reads 1.x
+files (``READABLE_MAJORS``); the walking controller refuses stale extras, and
+``gaitlib refresh-alip FILE`` recomputes them and writes the file as 2.0.
 1.1: the optional attributes of a gait's ``verification`` group carry their units in their names
-(:data:`VERIFICATION_ATTRIBUTES`); 1.0 wrote ``verify_<check>``. The group is free-form, so a 1.0
-reader still reads 1.1 files, and this reader renames 1.0's attributes on reading.
+(:data:`VERIFICATION_ATTRIBUTES`); 1.0 wrote ``verify_<check>``, which this reader renames.
 """
 
 LEGACY_VERIFY_PREFIX = "verify_"
@@ -126,7 +130,7 @@ def verification_attribute(key: str) -> str:
     return key
 
 
-READABLE_MAJORS = frozenset({1})
+READABLE_MAJORS = frozenset({1, 2})
 """Major versions this gaitlib reads (any minor)."""
 
 

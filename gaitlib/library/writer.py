@@ -137,6 +137,14 @@ def _check_updatable(path: Path, existing: GaitLibrary, model: ModelInfo) -> Non
             "rewriting it would drop items this gaitlib does not know; update it with the "
             "newer gaitlib that wrote it, or use mode='replace'",
         )
+    if existing.schema_version.major < SCHEMA_VERSION.major:
+        raise SchemaVersionError(
+            path,
+            str(SCHEMA_VERSION),
+            str(existing.schema_version),
+            "its alip/* extras may be about an older pivot; `gaitlib refresh-alip FILE` "
+            "rewrites it in this format, or use mode='replace'",
+        )
     different = existing.model.first_difference(model)
     if different is not None:
         in_file, given = getattr(existing.model, different), getattr(model, different)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import h5py
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -13,7 +14,7 @@ from gaitlib.alip import MPCConfig
 from gaitlib.alip.reduced_state import reduced_state
 from gaitlib.cli import EXIT_OK, main
 from gaitlib.control.gaits import ControlGait, LibraryRefusedError
-from gaitlib.library import GaitLibrary, write_library
+from gaitlib.library import SCHEMA_VERSION, GaitLibrary, write_library
 from gaitlib.model.pivot import PIVOT_EXTRA, PIVOT_NAME
 
 
@@ -47,6 +48,8 @@ def test_an_old_library_is_refused_then_refreshed_to_the_shipped_extras(
     old = replace(gait, domains=tuple(old_domains))
     path = tmp_path / "old.h5"
     write_library(path, shipped.model, [old])
+    with h5py.File(path, "r+") as h5:  # as the 1.1 writer left it
+        h5.attrs["schema_version"] = "1.1"
     with pytest.raises(LibraryRefusedError, match="refresh-alip"):
         ControlGait.from_gait(GaitLibrary.open(path).gait(old.gait_id), old.gait_id, robot,
                               MPCConfig(), path)  # fmt: skip
@@ -55,6 +58,7 @@ def test_an_old_library_is_refused_then_refreshed_to_the_shipped_extras(
     assert "1 gaits refreshed" in capsys.readouterr().out
     refreshed = GaitLibrary.open(path)
     assert refreshed.provenance["alip_pivot"] == PIVOT_NAME
+    assert refreshed.schema_version == SCHEMA_VERSION  # written in this gaitlib's format
     again = refreshed.gait(old.gait_id)
     for before, after in zip(gait.domains, again.domains, strict=True):
         np.testing.assert_array_equal(after.q, before.q)  # the gait itself is untouched

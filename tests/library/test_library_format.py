@@ -207,28 +207,28 @@ def test_reader_refuses_malformed_file_naming_file_and_item(library_path, case):
 
 
 def test_reader_refuses_newer_major_version_saying_to_upgrade(library_path):
-    """schema_version 2.0 raises SchemaVersionError with expected and found versions."""
-    path = edited_copy(library_path, _set_root_attr("schema_version", "2.0"))
+    """schema_version 3.0 raises SchemaVersionError with expected and found versions."""
+    path = edited_copy(library_path, _set_root_attr("schema_version", "3.0"))
     before = snapshot(path)
     with pytest.raises(SchemaVersionError) as excinfo:
         GaitLibrary.open(path)
     error = excinfo.value
-    assert (error.expected, error.found) == (str(SCHEMA_VERSION), "2.0")
+    assert (error.expected, error.found) == (str(SCHEMA_VERSION), "3.0")
     assert "upgrade gaitlib" in str(error) and str(path) in str(error)
     assert snapshot(path) == before
 
 
 def test_reader_accepts_newer_minor_version_and_ignores_unknown_items(library_path, gaits):
-    """schema_version 1.7 with items this gaitlib does not know reads as usual."""
+    """schema_version 2.7 with items this gaitlib does not know reads as usual."""
 
     def newer_minor(h5):
-        h5.attrs["schema_version"] = "1.7"
-        h5.attrs["added_in_1_7"] = 3.0
+        h5.attrs["schema_version"] = "2.7"
+        h5.attrs["added_in_2_7"] = 3.0
         h5.create_group("added_group").create_dataset("x", data=np.zeros(3))
         h5[f"gaits/{gaits[0].gait_id}"].attrs["added_gait_attr"] = "new"
 
     library = GaitLibrary.open(edited_copy(library_path, newer_minor))
-    assert library.schema_version == (1, 7)
+    assert library.schema_version == (2, 7)
     assert library.gait(gaits[0].gait_id) == gaits[0]
 
 
@@ -389,10 +389,23 @@ def test_update_refuses_gaits_for_another_model(library_path, model, gaits):
 
 
 def test_update_refuses_file_with_newer_minor_schema(library_path, model, gaits):
-    """Rewriting a 1.9 file would drop what this gaitlib does not know: it is refused."""
-    path = edited_copy(library_path, _set_root_attr("schema_version", "1.9"))
+    """Rewriting a 2.9 file would drop what this gaitlib does not know: it is refused."""
+    path = edited_copy(library_path, _set_root_attr("schema_version", "2.9"))
     with pytest.raises(SchemaVersionError, match="mode='replace'"):
         write_library(path, model, gaits[:1], mode="update")
+
+
+def test_a_1x_file_reads_but_update_refuses_it_naming_refresh_alip(library_path, model, gaits):
+    """1.x files are read (major 1 is kept); updating one would mix pivots, so it is refused."""
+    path = edited_copy(library_path, _set_root_attr("schema_version", "1.1"))
+    library = GaitLibrary.open(path)
+    assert library.schema_version == (1, 1)
+    assert library.gait(gaits[0].gait_id) == gaits[0]
+    before = snapshot(path)
+    with pytest.raises(SchemaVersionError, match="refresh-alip") as excinfo:
+        write_library(path, model, gaits[:1], mode="update")
+    assert (excinfo.value.expected, excinfo.value.found) == (str(SCHEMA_VERSION), "1.1")
+    assert snapshot(path) == before
 
 
 def test_second_concurrent_writer_refuses_with_library_locked_error(library_path, model, gaits):
