@@ -114,6 +114,8 @@ class RunLog:
             down [N·m].
         ankle_demand_measured: ``stance_ankle_Nm`` is the controller's demand before any clip
             (else the clipped joint torque).
+        stance_ankle_by_side_Nm: By side, that ankle's value while its foot is down, NaN
+            otherwise (optional: without it the criterion reports the overall figures only).
         motor_torque_ratio: By motor, requested torque over its limit (N,) [-].
         touchdowns: ``(t_s, side)`` of each touchdown.
         foot_contacts: ``(t_s, side, surface)`` whenever a foot starts touching a surface
@@ -134,6 +136,7 @@ class RunLog:
     in_contact: Mapping[str, np.ndarray]
     stance_ankle_Nm: np.ndarray
     ankle_demand_measured: bool
+    stance_ankle_by_side_Nm: Mapping[str, np.ndarray] = field(default_factory=dict)
     motor_torque_ratio: Mapping[str, np.ndarray] = field(default_factory=dict)
     touchdowns: tuple[tuple[float, str], ...] = ()
     foot_contacts: tuple[tuple[float, str, str], ...] = ()
@@ -373,6 +376,13 @@ def ankle_torque(log: RunLog, th: Thresholds = Thresholds()) -> CriterionResult:
     value = np.abs(log.stance_ankle_Nm[stance])
     within = float(np.mean(value <= th.ankle_band_Nm + 1e-9))
     values = {"fraction_within_band": within, "max_abs_Nm": float(np.max(value))}
+    values.update(_ankle_figures(value, th.ankle_band_Nm))
+    by_side = {}
+    for side, samples in log.stance_ankle_by_side_Nm.items():
+        down = np.abs(samples[~np.isnan(samples)])
+        by_side[side] = _ankle_figures(down, th.ankle_band_Nm) if down.size else None
+    if by_side:
+        values["by_side"] = by_side
     detail = (
         f"{source}: within ±{th.ankle_band_Nm:g} N·m for {100 * within:.1f} % of stance "
         f"(needs ≥ {100 * th.ankle_min_fraction:g} %), max {float(np.max(value)):.1f} N·m"
@@ -380,6 +390,15 @@ def ankle_torque(log: RunLog, th: Thresholds = Thresholds()) -> CriterionResult:
     if within < th.ankle_min_fraction:
         return _fail(name, "ankle_demand", detail, measured=measured, values=values)
     return _ok(name, detail, measured=measured, values=values)
+
+
+def _ankle_figures(value: np.ndarray, band_Nm: float) -> dict[str, float]:
+    """The demand's peak and the fraction of stance samples at or beyond the bound (where a
+    clipped command sits on it)."""
+    return {
+        "max_stance_ankle_demand_Nm": float(np.max(value)),
+        "stance_ankle_saturated_fraction": float(np.mean(value >= band_Nm - 1e-9)),
+    }
 
 
 def joint_torque(log: RunLog, th: Thresholds = Thresholds()) -> CriterionResult:

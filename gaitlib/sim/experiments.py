@@ -156,6 +156,9 @@ class ExperimentRow:
         criteria: Per criterion ``"pass"``, ``"FAIL"``, or ``"… (not measured)"``.
         ankle_within_band: Fraction of stance time the stance-ankle demand is within the band
             (``None``: no stance time).
+        max_stance_ankle_demand_Nm: Peak stance-ankle demand before any clip [N·m].
+        stance_ankle_saturated_fraction: Fraction of stance time the demand is at or beyond
+            the band, where the clipped command sits on the bound.
         worst_speed_window: The steady window with the largest RMS speed error over its
             limit: ``"rms/limit m/s at v m/s"`` (``None``: no window evaluated).
         seeds: Runs made (seed 0 the nominal run the columns above describe, then the draws).
@@ -182,6 +185,8 @@ class ExperimentRow:
     reasons: list[str] = field(default_factory=list)
     criteria: dict[str, str] = field(default_factory=dict)
     ankle_within_band: float | None = None
+    max_stance_ankle_demand_Nm: float | None = None
+    stance_ankle_saturated_fraction: float | None = None
     worst_speed_window: str | None = None
     seeds: int = 1
     successes: int = 0
@@ -230,6 +235,8 @@ def _row(e: Experiment, metrics: dict, records: list[dict]) -> ExperimentRow:
         reasons=list(metrics.get("failure_reasons", ["no verdict"])),
         criteria=cells,
         ankle_within_band=ankle,
+        max_stance_ankle_demand_Nm=metrics.get("max_stance_ankle_demand_Nm"),
+        stance_ankle_saturated_fraction=metrics.get("stance_ankle_saturated_fraction"),
         worst_speed_window=worst,
         seeds=stats.seeds,
         successes=stats.successes,

@@ -33,9 +33,14 @@ def pelvis_tilt_rad(quat_wxyz: np.ndarray) -> float:
 
 def stance_ankle_demand(controller: object) -> float | Mapping[str, float] | None:
     """The controller's stance-ankle demand before any clip [N·m] if it exposes one
-    (``controller.status.stance_ankle_demand_Nm``), else ``None``."""
+    (``controller.status.stance_ankle_demand_Nm``), else ``None``; keyed by the stance side
+    when the status names it (``status.stance``, a :class:`~gaitlib.side.Side`)."""
     status = getattr(controller, "status", None)
-    return getattr(status, "stance_ankle_demand_Nm", None)
+    demand = getattr(status, "stance_ankle_demand_Nm", None)
+    side = getattr(getattr(status, "stance", None), "value", None)
+    if demand is None or side not in SIDES:
+        return demand
+    return {side: demand}
 
 
 class CriteriaRecorder:
@@ -164,16 +169,16 @@ class CriteriaRecorder:
         requested: Mapping[str, float],
     ) -> None:
         """One log sample (see :class:`~gaitlib.sim.criteria.RunLog` for the quantities)."""
-        down = [side for side in SIDES if feet[side]]
-        if not down:
-            ankle = math.nan
-        elif demand is None or (isinstance(demand, float) and math.isnan(demand)):
+        if demand is None or (isinstance(demand, float) and math.isnan(demand)):
             self.demand_measured = False
-            ankle = max(abs(toe_torque_Nm[side]) for side in down)
-        elif isinstance(demand, Mapping):
-            ankle = max(abs(float(demand[side])) for side in down)
-        else:
-            ankle = abs(float(demand))
+            by_side = {side: abs(toe_torque_Nm[side]) for side in SIDES}
+        elif isinstance(demand, Mapping):  # a side it does not name is no stance ankle
+            by_side = {side: abs(float(demand.get(side, math.nan))) for side in SIDES}
+        else:  # one stance demand: that of whichever foot is down
+            by_side = dict.fromkeys(SIDES, abs(float(demand)))
+        side_ankle = [by_side[side] if feet[side] else math.nan for side in SIDES]
+        down = [value for value in side_ankle if not math.isnan(value)]
+        ankle = max(down) if down else math.nan
         self._rows.append(
             (
                 t,
@@ -185,6 +190,7 @@ class CriteriaRecorder:
                 feet[SIDES[0]],
                 feet[SIDES[1]],
                 ankle,
+                *side_ankle,
             )
         )
         torque = np.array([requested.get(name, 0.0) for name in self._actuators])
@@ -193,7 +199,7 @@ class CriteriaRecorder:
     # --- the end ------------------------------------------------------------------------------
     def run_log(self, scenario: Scenario, simulated_s: float) -> RunLog:
         """The recorded run as the criteria read it."""
-        rows = np.array(self._rows, dtype=float).reshape(-1, 9)
+        rows = np.array(self._rows, dtype=float).reshape(-1, 11)
         ratios = np.array(self._ratios).reshape(-1, len(self._actuators))
         return RunLog(
             t_s=rows[:, 0],
@@ -204,6 +210,7 @@ class CriteriaRecorder:
             commanded_speed_mps=rows[:, 5],
             in_contact={SIDES[0]: rows[:, 6] > 0.5, SIDES[1]: rows[:, 7] > 0.5},
             stance_ankle_Nm=rows[:, 8],
+            stance_ankle_by_side_Nm={SIDES[0]: rows[:, 9], SIDES[1]: rows[:, 10]},
             ankle_demand_measured=self.demand_measured and bool(self._rows),
             motor_torque_ratio={name: ratios[:, i] for i, name in enumerate(self._actuators)},
             touchdowns=tuple(self.touchdowns),

@@ -314,6 +314,7 @@ def run_scenario(
     metrics["passed"] = verdict.passed
     metrics["failure_reasons"] = verdict.reasons
     metrics["criteria"] = verdict.to_dict()["criteria"]
+    metrics.update(_ankle_demand_metrics(metrics["criteria"].get("ankle_torque", {})))
     metrics["actuation_delay_s"] = delay.delay_s
     metrics["video"] = (
         video.finish() if video is not None else {"written": False, "reason": "not requested"}
@@ -392,6 +393,21 @@ def _metrics(scenario, cassie, controller_name, seed, log, fall, simulated, wall
         "max_connect_error_m": log.max_connect_error_m,
         "real_time_factor": simulated / wall if wall > 0 else None,
         "wall_time_s": wall,
+    }
+
+
+def _ankle_demand_metrics(ankle: dict) -> dict[str, object]:
+    """The stance-ankle demand before any clip, overall and per side, as top-level metrics
+    (the ankle criterion's figures; ``None`` where a side never stood)."""
+    by_side = {side: figures or {} for side, figures in ankle.get("by_side", {}).items()}
+    peak, saturated = "max_stance_ankle_demand_Nm", "stance_ankle_saturated_fraction"
+    return {
+        peak: ankle.get(peak),
+        "max_stance_ankle_demand_by_side_Nm": {k: f.get(peak) for k, f in by_side.items()},
+        saturated: ankle.get(saturated),
+        "stance_ankle_saturated_fraction_by_side": {
+            k: f.get(saturated) for k, f in by_side.items()
+        },
     }
 
 

@@ -18,6 +18,13 @@ from gaitlib.sim.runner import ANKLE_TORQUE_BAND_NM, _shown, write_text_atomic
 PUSH_SCENARIO = "robust_pushes"  # the base of the push sweep (ours, group 6), not a table row
 
 
+def _figure(value: float | None, percent: bool = False) -> str:
+    """A table cell to 0.1: ``—`` for no value; a fraction in per cent (without the sign)."""
+    if value is None:
+        return "—"
+    return f"{100 * value:.1f}" if percent else f"{value:.1f}"
+
+
 def versions() -> str:
     """gaitlib, MuJoCo, Pinocchio and Python versions of this run, as one phrase."""
     import platform
@@ -143,8 +150,10 @@ def write_summary(
         "",
         "| group | row | gait choice | result | reasons | runs | success [%] (95 % interval) "
         "| failure reasons over runs | fell at [s] | simulated / duration [s] | steps "
-        "| ankle within band [%] | worst speed window RMS/limit [m/s] | ankle torques |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| ankle within band [%] | max ankle demand [N·m] | at the bound [% of stance] "
+        "| worst speed window RMS/limit [m/s] | ankle torques |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- "
+        "| --- | --- |",
     ]
     for r in rows:
         fell = f"{r.fall_time_s:.1f}" if r.fall_time_s is not None else "—"
@@ -156,7 +165,9 @@ def write_summary(
             f"| {', '.join(r.reasons) or '—'} | {r.seeds} | {_rate(r)} "
             f"| {_histogram(r.failure_reasons_histogram)} | {fell} "
             f"| {r.simulated_s:.1f} / {r.duration_s:.0f} | {r.steps} "
-            f"| {ankle} | {r.worst_speed_window or '—'} "
+            f"| {ankle} | {_figure(r.max_stance_ankle_demand_Nm)} "
+            f"| {_figure(r.stance_ankle_saturated_fraction, percent=True)} "
+            f"| {r.worst_speed_window or '—'} "
             f"| [plot]({r.scenario}/ankle_torque.png) |"
         )
     passed = sum(r.passed for r in rows)

@@ -95,6 +95,10 @@ def test_walks_flat_ground_at_the_gait_speed_without_falling(tmp_path):
     assert abs(distance - speed * walking_s) < 0.25 * speed * walking_s + 0.05
     assert max(headings) < 0.3  # the gait itself sways ±0.2 rad; no drift
     assert metrics["max_stance_ankle_torque_Nm"] <= 23.0 + 1e-6
+    by_side = metrics["max_stance_ankle_demand_by_side_Nm"]  # each side stood: both measured
+    assert metrics["max_stance_ankle_demand_Nm"] == max(by_side.values()) > 0.0
+    assert 0.0 <= metrics["stance_ankle_saturated_fraction"] <= 1.0
+    assert set(metrics["stance_ankle_saturated_fraction_by_side"]) == {"left", "right"}
     assert controller.status.fallbacks.get("tick_error", 0) == 0
 
 

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from gaitlib.errors import ConfigError
+from gaitlib.side import Side
 from gaitlib.sim.criteria import (
     RunLog,
     Thresholds,
@@ -278,3 +279,45 @@ def test_a_robot_carried_off_the_back_of_the_belt_onto_a_moving_surface_fails_le
     assert metrics["passed"] is False and metrics["failure_reasons"] == ["left_surface"]
     assert "behind" in metrics["criteria"]["on_surface"]["detail"]
     assert metrics["time_on_surface_s"]["behind"] > 0.5  # it stood there, carried along
+
+
+def test_the_ankle_demand_is_reported_per_side_and_at_the_bound():
+    """Peak and fraction at the bound, overall and per side, from each side's own samples."""
+    log = passing_log()
+    n = len(log.t_s)
+    left, right = np.full(n, math.nan), np.full(n, math.nan)
+    left[: n // 2] = 5.0
+    left[:10] = -23.0  # on the bound counts as saturated
+    right[n // 2 :] = 12.0
+    right[n // 2 : n // 2 + 30] = 40.0
+    overall = np.fmax(np.abs(left), np.abs(right))
+    result = ankle_torque(
+        replace(
+            log, stance_ankle_Nm=overall, stance_ankle_by_side_Nm={"left": left, "right": right}
+        )
+    )
+    half = n - n // 2
+    assert result.values["max_stance_ankle_demand_Nm"] == 40.0
+    assert result.values["stance_ankle_saturated_fraction"] == pytest.approx(40 / n)
+    assert result.values["by_side"]["left"] == {
+        "max_stance_ankle_demand_Nm": 23.0,
+        "stance_ankle_saturated_fraction": pytest.approx(10 / (n // 2)),
+    }
+    assert result.values["by_side"]["right"]["stance_ankle_saturated_fraction"] == pytest.approx(
+        30 / half
+    )
+    never = ankle_torque(
+        replace(log, stance_ankle_by_side_Nm={"left": left, "right": np.full(n, math.nan)})
+    )
+    assert never.values["by_side"]["right"] is None
+
+
+def test_the_walking_controllers_demand_is_keyed_by_its_stance_side():
+    class Status:
+        stance_ankle_demand_Nm = -7.5
+        stance = Side.LEFT
+
+    class Controller:
+        status = Status()
+
+    assert stance_ankle_demand(Controller()) == {"left": -7.5}
