@@ -140,10 +140,11 @@ def default_scenario_dir() -> Path:
 
 
 def default_perturbations() -> Path:
-    """The shipped Monte Carlo ranges, ``perturbations.toml`` beside the recipes."""
+    """The shipped Monte Carlo ranges, ``recipes/experiments/perturbations.toml`` (a folder of
+    its own: not a build recipe, so ``gaitlib list recipes`` does not show it)."""
     from gaitlib.resources import Kind, data_dir
 
-    return data_dir(Kind.RECIPES) / "perturbations.toml"
+    return data_dir(Kind.RECIPES) / "experiments" / "perturbations.toml"
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """Monte Carlo perturbations of a scenario: ranges from a TOML file, one draw per (row, seed).
 
-:func:`load_perturbation_ranges` reads ``recipes/perturbations.toml`` (format in
+:func:`load_perturbation_ranges` reads ``recipes/experiments/perturbations.toml`` (format in
 ``docs/scenarios.md``, "Perturbations") into :class:`PerturbationRanges`;
 :func:`sample_perturbation` draws a :class:`Perturbation` from a generator seeded by the row's
 name and the seed, so a row and seed give the same draw on any machine and in any process (the

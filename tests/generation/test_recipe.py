@@ -10,6 +10,7 @@ import pytest
 
 from gaitlib.errors import GaitlibError
 from gaitlib.generation.recipe import RecipeError, load_recipe, parse_recipe
+from gaitlib.resources import Kind, shipped
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -18,6 +19,15 @@ def error_of(text: str) -> RecipeError:
     with pytest.raises(RecipeError) as info:
         parse_recipe(text, path="bad.toml")
     return info.value
+
+
+def test_every_listed_recipe_is_a_build_recipe():
+    """`gaitlib list recipes` shows only files `gaitlib build` takes (not the Monte Carlo
+    ranges, which live in recipes/experiments/)."""
+    listed = shipped(Kind.RECIPES)
+    assert {"paper", "walking", "grid_5x5"} <= set(listed)
+    for path in listed.values():
+        assert load_recipe(path).gaits
 
 
 def test_shipped_recipes_are_valid_and_hold_the_expected_gaits():

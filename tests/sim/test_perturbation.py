@@ -16,7 +16,7 @@ RECIPES = Path(__file__).resolve().parents[2] / "recipes"
 
 @pytest.fixture(scope="module")
 def ranges():
-    return load_perturbation_ranges(RECIPES / "perturbations.toml")
+    return load_perturbation_ranges(RECIPES / "experiments" / "perturbations.toml")
 
 
 def test_a_draw_is_reproducible_per_row_and_seed_and_differs_between_them(ranges):
@@ -52,7 +52,7 @@ def test_applying_a_draw_changes_the_model_friction_start_and_noise(ranges, scen
 
 def test_a_bad_range_is_refused_naming_the_key(tmp_path):
     text = (
-        (RECIPES / "perturbations.toml")
+        (RECIPES / "experiments" / "perturbations.toml")
         .read_text()
         .replace("mass_scale = [0.9, 1.1]", "mass_scale = [1.1, 0.9]")
     )
