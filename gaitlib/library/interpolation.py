@@ -202,10 +202,27 @@ def _in_grid_cell(scaled: np.ndarray, x: np.ndarray) -> _Located | None:
     return _nonzero(merged, InterpolationMethod.BILINEAR)
 
 
+_TRIANGULATIONS: dict[bytes, Delaunay | None] = {}
+"""Delaunay triangulations by their points' bytes: a library's points are triangulated once
+per process (the first point location of a triangulation, which computes its barycentric
+transforms, costs up to ~0.5 s on a loaded 2-core machine, decision 0103)."""
+
+
+def _triangulation(scaled: np.ndarray) -> Delaunay | None:
+    key = scaled.tobytes() + repr(scaled.shape).encode()
+    if key not in _TRIANGULATIONS:
+        if len(_TRIANGULATIONS) >= 16:
+            _TRIANGULATIONS.clear()
+        try:
+            _TRIANGULATIONS[key] = Delaunay(scaled)
+        except QhullError:
+            _TRIANGULATIONS[key] = None
+    return _TRIANGULATIONS[key]
+
+
 def _in_triangle(scaled: np.ndarray, x: np.ndarray) -> _Located | None:
-    try:
-        triangulation = Delaunay(scaled)
-    except QhullError:
+    triangulation = _triangulation(scaled)
+    if triangulation is None:
         return None
     # The plain directed walk first (~0.3 ms); with a tolerance SciPy searches every simplex
     # (~0.3 s for a 21-gait library), so only a point just outside the hull pays for it.

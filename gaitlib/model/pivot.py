@@ -22,6 +22,7 @@ Measured in ``docs/decisions/0301-alip-pivot.md``.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,7 +97,17 @@ def stale_pivot(robot, contact_frame: str, q0, stored_points) -> str | None:
 def alip_pivots(robot) -> dict[Side, AlipPivot]:
     """The pivot of each foot of a :class:`~gaitlib.model.cassie.CassieModel` (computed from
     its kinematics, ~0.1 ms: build once, outside a tick)."""
-    return {side: _pivot(robot, side) for side in SIDES}
+    try:
+        cached = _PIVOTS.get(robot)
+    except TypeError:  # not weak-referenceable: computed every time
+        return {side: _pivot(robot, side) for side in SIDES}
+    if cached is None or cached[0] is not robot.pinocchio:
+        cached = _PIVOTS[robot] = (robot.pinocchio, {side: _pivot(robot, side) for side in SIDES})
+    return dict(cached[1])
+
+
+_PIVOTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""The pivots by robot (a library's build asks ~800 times, 0.25 ms each: decision 0103)."""
 
 
 def alip_pivot(robot, contact_frame: str) -> AlipPivot:
