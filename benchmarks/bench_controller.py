@@ -189,6 +189,11 @@ class time_parts:  # noqa: N801 (used like a function; restore() undoes it)
         self._wrap(controller.tracker, "torques", "output tracking (torques)")
         self._wrap(controller.heading, "correct", "heading")
         self._wrap(controller._curves.__class__, "at", "step targets (at)")
+        tick_math = getattr(controller, "tick_math", None)  # since decision 0103
+        if tick_math is not None:
+            self._wrap(controller.footholds, "update", "footholds (update)")
+            self._wrap(tick_math, "front", "targets, heading, ALIP (front)")
+            self._wrap(tick_math, "torques", "footholds in, tracking (torques)")
         self._wrap(AnkleTorqueMPC, "solve", "MPC solve")
         self._wrap(controller.double_support, "evaluate", "double-support dynamics")
         # The simulator's side of each 0.5 ms step (per step, not per tick of the controller).

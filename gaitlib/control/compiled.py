@@ -16,27 +16,31 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
-import importlib.metadata
 import importlib.util
 import json
-import os
 import platform
-import shutil
-import subprocess
-import tempfile
 import warnings
 from pathlib import Path
 
 import numpy as np
 
-from gaitlib.cache import cache_root
+from gaitlib.control.kernel_library import (
+    Kernel,
+    KernelBuildError,
+    cache_dir,
+    cached_library,
+    casadi_version,
+    compile_functions,
+    find_compiler,
+    start_build,
+)
 from gaitlib.control.output_dynamics import OutputDynamics, OutputState, StanceJointMap
-from gaitlib.errors import GaitlibError
 from gaitlib.model.cassie import CassieModel
 from gaitlib.side import SIDES, Side
 
 __all__ = [
     "CompiledOutputDynamics",
+    "Kernel",
     "KernelBuildError",
     "cache_dir",
     "find_compiler",
@@ -49,31 +53,6 @@ _KERNEL_SOURCES = (
     "gaitlib.model.double_support_kernel",
     "gaitlib.model.symbolic",
 )
-_P = ctypes.POINTER(ctypes.c_double)
-
-
-class KernelBuildError(GaitlibError):
-    """The compiled kernels cannot be built or loaded.
-
-    Attributes:
-        reason: What failed, and how to fix it.
-        compiler: The compiler command tried (``None`` if none was found).
-        path: The file concerned, if any.
-    """
-
-    def __init__(self, reason: str, compiler: str | None = None, path: Path | None = None):
-        self.reason, self.compiler, self.path = reason, compiler, path
-        super().__init__(f"compiled kernels unavailable: {reason}")
-
-
-def cache_dir() -> Path:
-    """The kernels' folder of the user cache (:func:`gaitlib.cache.cache_root`, not created)."""
-    return cache_root() / "kernels"
-
-
-def find_compiler() -> str | None:
-    """Path of the C compiler (``$CC``, else ``cc``), or ``None`` if there is none."""
-    return shutil.which(os.environ.get("CC") or "cc")
 
 
 def _toe_columns(robot: CassieModel) -> dict[Side, int]:
@@ -94,35 +73,11 @@ def kernel_key(robot: CassieModel, opt_level: str = OPT_LEVEL) -> str:
         "closures": [[c.frame_a, c.frame_b] for c in desc.closures],
         "actuators": list(robot.actuator_names),
         "sources": [s.hexdigest() for s in sources],
-        "casadi": _casadi_version(),
+        "casadi": casadi_version(),
         "machine": platform.machine(),
         "flags": [*opt_level.split(), "-shared", "-fPIC"],
     }
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:24]
-
-
-def _casadi_version() -> str:
-    try:
-        return importlib.metadata.version("casadi")
-    except importlib.metadata.PackageNotFoundError:
-        return "absent"  # a cold build then fails with a KernelBuildError
-
-
-def _digest(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def _cached_library(folder: Path, key: str) -> tuple[Path, dict] | None:
-    """The cached library of ``key`` and its manifest if the manifest and digest agree."""
-    manifest = folder / f"kernels-{key}.json"
-    try:
-        entry = json.loads(manifest.read_text())
-        library = folder / entry["library"]
-        if _digest(library) == entry["sha256"]:
-            return library, entry
-    except (OSError, ValueError, KeyError, TypeError):
-        pass
-    return None
 
 
 def build_library(
@@ -133,66 +88,16 @@ def build_library(
     Raises:
         KernelBuildError: no compiler, or it failed (its output is in the message).
     """
-    compiler = find_compiler()
-    if compiler is None:
-        raise KernelBuildError(
-            f"no C compiler ({os.environ.get('CC') or 'cc'!r} not found); install one "
-            "(e.g. apt-get install gcc) or set CC",
-            compiler=os.environ.get("CC") or "cc",
-        )
-    try:
-        import casadi as ca
+    compiler, work = start_build(folder, key)
+    from gaitlib.model.double_support_kernel import DOUBLE_SUPPORT_FIELDS, build_double_support
+    from gaitlib.model.kernels import OUTPUT_FIELDS, ControllerKernels
 
-        from gaitlib.model.double_support_kernel import DOUBLE_SUPPORT_FIELDS, build_double_support
-        from gaitlib.model.kernels import OUTPUT_FIELDS, ControllerKernels
-    except ImportError as err:
-        raise KernelBuildError(f"CasADi is not importable ({err})", compiler) from err
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        work = Path(tempfile.mkdtemp(prefix=f"build-{key}-", dir=folder))
-    except OSError as err:
-        raise KernelBuildError(
-            f"cannot write the cache folder ({err}); set GAITLIB_CACHE_DIR", compiler, folder
-        ) from err
     kernels = ControllerKernels(robot)
     functions = [kernels.output_dynamics(s) for s in SIDES]
     functions += [kernels.solve_inputs(k) for k in _toe_columns(robot).values()]
     functions.append(build_double_support(kernels))
-    try:
-        jobs = []
-        for function in functions:  # one file each, compiled in parallel
-            name = function.name()
-            generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-            generator.add(function)
-            generator.generate(f"{work}/")
-            command = [compiler, *opt_level.split(), "-fPIC", "-c", f"{name}.c", "-o", f"{name}.o"]
-            jobs.append(subprocess.Popen(command, cwd=work, stderr=subprocess.PIPE, text=True))
-        objects = [f"{f.name()}.o" for f in functions]
-        errors = [job.communicate()[1] for job in jobs]
-        for job, err in zip(jobs, errors, strict=True):
-            if job.returncode != 0:
-                raise KernelBuildError(f"{' '.join(job.args)} failed: {err[-2000:]}", compiler)
-        link = [compiler, "-shared", "-o", "kernels.so", *objects, "-lm"]
-        done = subprocess.run(link, cwd=work, stderr=subprocess.PIPE, text=True, check=False)
-        if done.returncode != 0:
-            raise KernelBuildError(f"{' '.join(link)} failed: {done.stderr[-2000:]}", compiler)
-        digest = _digest(work / "kernels.so")
-        library = folder / f"kernels-{key}-{digest[:16]}.so"
-        os.replace(work / "kernels.so", library)
-        manifest = work / "manifest.json"
-        entry = {
-            "library": library.name,
-            "sha256": digest,
-            "fields": OUTPUT_FIELDS,
-            "double_support_fields": DOUBLE_SUPPORT_FIELDS,
-        }
-        manifest.write_text(json.dumps(entry))
-        os.replace(manifest, folder / f"kernels-{key}.json")  # the entry exists from here on
-    except OSError as err:
-        raise KernelBuildError(f"{err}", compiler, folder) from err
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
-    return library, json.loads(json.dumps(entry))
+    entry = {"fields": OUTPUT_FIELDS, "double_support_fields": DOUBLE_SUPPORT_FIELDS}
+    return compile_functions(functions, compiler, folder, work, f"kernels-{key}", entry, opt_level)
 
 
 def cached_or_built(
@@ -202,52 +107,8 @@ def cached_or_built(
     :func:`cache_dir`), built on a miss."""
     folder = Path(folder) if folder is not None else cache_dir()
     key = kernel_key(robot, opt_level)
-    entry = _cached_library(folder, key)
+    entry = cached_library(folder, f"kernels-{key}")
     return entry if entry is not None else build_library(robot, folder, key, opt_level)
-
-
-class Kernel:
-    """One generated C function called through ctypes with preallocated buffers.
-
-    Args:
-        library: The loaded shared library.
-        name: The function's name.
-        inputs: Sizes of its inputs; outputs: sizes of its outputs (doubles).
-    """
-
-    def __init__(self, library: ctypes.PyDLL, name: str, inputs: list[int], outputs: list[int]):
-        function, work = getattr(library, name), getattr(library, f"{name}_work")
-        sizes = [ctypes.c_longlong() for _ in range(4)]
-        work(*(ctypes.byref(s) for s in sizes))
-        n_arg, n_res, n_iw, n_w = (int(s.value) for s in sizes)
-        if n_arg < len(inputs) or n_res < len(outputs):
-            raise KernelBuildError(f"{name} in the library does not have the expected signature")
-        self.inputs = [np.zeros(n) for n in inputs]
-        self.offsets = np.concatenate([[0], np.cumsum(outputs)]).astype(int)
-        self.output = np.zeros(int(self.offsets[-1]))
-        self._iw = np.zeros(max(n_iw, 1), dtype=np.int64)
-        self._w = np.zeros(max(n_w, 1))
-        args = [x.ctypes.data_as(_P) for x in self.inputs] + [None] * (n_arg - len(inputs))
-        base = self.output.ctypes.data
-        res = [ctypes.cast(base + 8 * int(o), _P) for o in self.offsets[:-1]]
-        res += [None] * (n_res - len(res))
-        self._args, self._res = (_P * n_arg)(*args), (_P * n_res)(*res)
-        function.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
-        function.restype = ctypes.c_int
-        self._call = function
-        self._pointers = (
-            ctypes.addressof(self._args),
-            ctypes.addressof(self._res),
-            self._iw.ctypes.data,
-            self._w.ctypes.data,
-            0,
-        )
-
-    def __call__(self) -> np.ndarray:
-        """Runs on the current :attr:`inputs`; returns a copy of the flat outputs."""
-        if self._call(*self._pointers) != 0:
-            raise KernelBuildError("a compiled kernel reported an error")
-        return self.output.copy()
 
 
 class CompiledOutputDynamics:
@@ -267,6 +128,7 @@ class CompiledOutputDynamics:
     def __init__(self, robot: CassieModel, library: Path, fields: list) -> None:
         self.robot = robot
         self.library_path = Path(library)
+        self.fields = [(name, tuple(shape)) for name, shape in fields]
         try:
             # PyDLL keeps the GIL: no release and re-take around a call of tens of µs.
             lib = ctypes.PyDLL(str(self.library_path))
@@ -303,6 +165,16 @@ class CompiledOutputDynamics:
             self._evaluate[s.value] = self._evaluate[s]
             self._joint_maps[s.value] = self._joint_maps[s]
 
+    @property
+    def flat_size(self) -> int:
+        """Length of an ``evaluate`` kernel's flat result (``OutputState.kernel_output``)."""
+        return int(self._evaluate[Side.LEFT].offsets[-1])
+
+    @property
+    def toe_columns(self) -> tuple[int, ...]:
+        """The actuator columns of the stance toes (each side's torque solve fixes one)."""
+        return tuple(self._toe.values())
+
     @classmethod
     def load(
         cls, robot: CassieModel, folder: Path | None = None, opt_level: str = OPT_LEVEL
@@ -324,6 +196,7 @@ class CompiledOutputDynamics:
         # 0101); the same attributes are set directly instead.
         state = object.__new__(OutputState)
         fields = state.__dict__
+        fields["kernel_output"] = flat  # for the compiled tick arithmetic (compiled_tick)
         fields["free_columns"] = joint_map.free_columns
         fields["joint_map_solver"] = joint_map
         fields.update(zip(self._scalar_names, flat[self._scalar_at].tolist(), strict=True))

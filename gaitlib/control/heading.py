@@ -71,7 +71,7 @@ class HeadingKeeper:
 
     def __init__(self, config: HeadingConfig, hip_yaw_up: dict[Side, float]) -> None:
         self.config = config
-        self._up = hip_yaw_up
+        self.hip_yaw_up = self._up = hip_yaw_up
         self.heading_rad = 0.0
 
     def reset(self, heading_rad: float) -> None:

@@ -157,7 +157,26 @@ class FootholdPlanner:
         nominal: NominalSample | None = None,
         slope: float = 0.0,
     ) -> bool:
-        """Update the offsets and add them to the targets ``(y_d, ẏ_d, ÿ_d)`` in place.
+        """:meth:`update`, then :meth:`add_to` the targets ``(y_d, ẏ_d, ÿ_d)`` (in place).
+
+        Returns whether the lateral table's query failed (the foothold then stays the gait's).
+        """
+        failed = self.update(domain, reduced, s, T, y_end_m, speed_error_mps, nominal, slope)
+        self.add_to(targets, s, T, slope)
+        return failed
+
+    def update(
+        self,
+        domain: ControlDomain,
+        reduced,
+        s: float,
+        T: float,
+        y_end_m: float,
+        speed_error_mps: float,
+        nominal: NominalSample | None = None,
+        slope: float = 0.0,
+    ) -> bool:
+        """Update the offsets (before ``freeze_phase``) and :attr:`lateral_foothold_m`.
 
         Returns whether the lateral table's query failed (the foothold then stays the gait's).
 
@@ -168,14 +187,10 @@ class FootholdPlanner:
             T: Step duration [s].
             y_end_m: The current step's swing_foot_y target at s = 1 [m].
             speed_error_mps: Commanded minus gait speed [m/s].
-            targets: Output targets and their first and second time derivatives.
             nominal: ``domain.nominal(s)`` if the caller has it already.
-            slope: tan of the estimated incline: the sagittal offset also moves the
-                swing_foot_z target by offset × slope, so the foot still lands on the slope.
+            slope: tan of the estimated incline (the impact-aware law's σ).
         """
         cfg = self.config
-        yd, dyd, ddyd = targets
-        w, dw, ddw = smoothstep(s)
         a = CONTROL_PERIOD_S / (CONTROL_PERIOD_S + cfg.filter_s)
         update = s < cfg.freeze_phase
         failed = False
@@ -195,32 +210,43 @@ class FootholdPlanner:
                     (offset if math.isfinite(offset) else 0.0) - self.offset_y_m
                 )
             self.lateral_foothold_m = y_end_m + self.offset_y_m
+        if cfg.sagittal_gain > 0 and update:
+            offset = sagittal_offset(
+                domain,
+                reduced,
+                s,
+                T,
+                speed_error_mps,
+                nominal,
+                self.landing_speed_mps,
+                cfg.sagittal_gain,
+                slope if cfg.impact_aware else None,
+            )
+            low, high = self.sagittal_range_m
+            offset = min(max(offset, low), high) if math.isfinite(offset) else 0.0
+            if self.sagittal_floor_m is not None:
+                offset = max(offset, self.sagittal_floor_m)
+            self.offset_x_m += a * (offset - self.offset_x_m)
+        return failed
+
+    def add_to(
+        self, targets: tuple[np.ndarray, np.ndarray, np.ndarray], s: float, T: float, slope: float
+    ) -> None:
+        """Add the offsets, blended in by ``smoothstep(s)``, to the targets (in place): the
+        lateral one to swing_foot_y, the sagittal one to swing_foot_x and, × ``slope``, to
+        swing_foot_z (so that the foot still lands on the slope)."""
+        cfg = self.config
+        yd, dyd, ddyd = targets
+        w, dw, ddw = smoothstep(s)
+        if cfg.lateral:
             yd[_Y] += self.offset_y_m * w
             dyd[_Y] += self.offset_y_m * dw / T
             ddyd[_Y] += self.offset_y_m * ddw / T**2
         if cfg.sagittal_gain > 0:
-            if update:
-                offset = sagittal_offset(
-                    domain,
-                    reduced,
-                    s,
-                    T,
-                    speed_error_mps,
-                    nominal,
-                    self.landing_speed_mps,
-                    cfg.sagittal_gain,
-                    slope if cfg.impact_aware else None,
-                )
-                low, high = self.sagittal_range_m
-                offset = min(max(offset, low), high) if math.isfinite(offset) else 0.0
-                if self.sagittal_floor_m is not None:
-                    offset = max(offset, self.sagittal_floor_m)
-                self.offset_x_m += a * (offset - self.offset_x_m)
             for row, scale in ((_X, 1.0), (_Z, slope)):
                 yd[row] += scale * self.offset_x_m * w
                 dyd[row] += scale * self.offset_x_m * dw / T
                 ddyd[row] += scale * self.offset_x_m * ddw / T**2
-        return failed
 
 
 def sagittal_offset(

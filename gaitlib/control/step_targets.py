@@ -75,6 +75,11 @@ class StepCurves:
         self._rows = n
         self._end = alpha[:, -1].tolist()
 
+    @property
+    def stacked(self) -> np.ndarray:
+        """y, dy/dt, d²y/dt² in the power basis, stacked (27 × (M+1)): ``stacked @ s**k``."""
+        return self._stacked
+
     def end(self, row: int) -> float:
         """The target of output ``row`` at s = 1."""
         return self._end[row]

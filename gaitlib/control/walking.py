@@ -38,10 +38,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from gaitlib.alip import world_planes
 from gaitlib.control.ankle import AnkleController
 from gaitlib.control.compiled import make_output_dynamics
 from gaitlib.control.compiled_double_support import make_double_support_dynamics
+from gaitlib.control.compiled_tick import make_tick_math
 from gaitlib.control.config import WalkingConfig
 from gaitlib.control.gait_selection import GaitBank, GaitSelector
 from gaitlib.control.gaits import ControlGait, LibraryRefusedError
@@ -54,7 +54,7 @@ from gaitlib.control.placement import FootholdPlanner
 from gaitlib.control.speed_tracking import SpeedTracker
 from gaitlib.control.state_map import StateMap
 from gaitlib.control.status import ControllerStatus
-from gaitlib.control.step_targets import StepCurves, onto_slope
+from gaitlib.control.step_targets import StepCurves
 from gaitlib.control.surface_watch import SurfaceWatch
 from gaitlib.control.touchdown import TouchdownDetector
 from gaitlib.control.tracking import OutputTracker, RigidLegs
@@ -66,7 +66,6 @@ from gaitlib.side import SIDES, Side
 __all__ = ["ControllerStatus", "WalkingController", "joint_torques"]
 
 _X, _Y = int(Output.SWING_FOOT_X), int(Output.SWING_FOOT_Y)  # ints index faster
-_STANCE_YAW, _SWING_YAW = int(Output.STANCE_HIP_YAW), int(Output.SWING_HIP_YAW)
 
 
 class WalkingController:
@@ -122,6 +121,10 @@ class WalkingController:
         toe_axis_y = {k: float(a[1]) for k, a in _joint_axes_world(robot, "foot").items()}
         self.ankle = AnkleController(cfg.ankle, toe_axis_y, self._mass)
         self.footholds = FootholdPlanner(cfg.placement)
+        self.tick_math = make_tick_math(
+            self.heading, self.footholds, self.tracker, self._pivots, self._mass, self.dynamics,
+            compiled=compiled,
+        )  # fmt: skip
         names = robot.actuator_names
         self._toe_index = {side: names.index(side.joint("foot")) for side in SIDES}
         gears = {a.joint: a.gear_ratio for a in robot.description.actuators}
@@ -216,22 +219,17 @@ class WalkingController:
         st.incline_estimate_deg = self.incline.update(out, s)
 
         sc = min(max(s, 0.0), 1.0)
-        targets = self._curves.at(s, cfg.touchdown.late_descent_mps)
-        yd = targets[0]
         nominal = domain.nominal(sc)
         target = self.speed.target_mps()
         dv = 0.0 if target is None else target - self._gait.speed_mps
-        heading = self.heading.correct(
-            q, sc, yd[_SWING_YAW], nominal.pelvis_yaw_rad,
-            nominal.swing_heading_rad, out, self._stance,
+        front = self.tick_math.front(
+            out, q, self._curves, s, nominal, self._stance, self.incline.estimate_deg,
+            cfg.touchdown.late_descent_mps,
         )  # fmt: skip
-        if heading is not None:
-            yd[_STANCE_YAW] += heading.stance_yaw_rad
-            yd[_SWING_YAW] -= heading.swing_yaw_rad
-            st.heading_error_rad = heading.error_rad
-        alip = self._alip(out)
-        self.speed.sample(alip[1])
-        alip = alip[0]
+        targets, alip = front.targets, front.planes
+        if front.heading_error_rad is not None:
+            st.heading_error_rad = front.heading_error_rad
+        self.speed.sample(front.speed_mps)
         st.alip_state = (
             alip.theta_sagittal_rad,
             alip.L_sagittal,
@@ -253,14 +251,12 @@ class WalkingController:
             land = float(out.stance_point_world_m[0]) + v_stance * T * max(0.0, 1.0 - sc)
             self.footholds.sagittal_floor_m = floor - land - self._curves.end(_X)
         footholds = self.footholds
-        if footholds.apply(domain, alip, sc, T, self._curves.end(_Y), dv, targets, nominal, slope):
+        if footholds.update(domain, alip, sc, T, self._curves.end(_Y), dv, nominal, slope):
             st.count("placement", "lateral table query failed")
         st.lateral_foothold_m, st.sagittal_offset_m = (
             footholds.lateral_foothold_m,
             footholds.offset_x_m,
         )
-        if cfg.placement.terrain_height_correction:
-            onto_slope(targets, self._gait.incline_deg, slope, sc, T)
 
         toe = self._toe_index[self._stance]
         if self.ankle.due(sc):
@@ -275,7 +271,9 @@ class WalkingController:
             st.ankle_moment_nm = result.u_nm
         toe_torque = self.ankle.toe_torque(float(nominal.tau[toe]), self._stance, t - self._t0)
         st.stance_ankle_torque_Nm, st.stance_ankle_demand_Nm = toe_torque
-        tau, st.output_error = self.tracker.torques(out, targets, toe, toe_torque[0], nominal.tau)
+        tau, st.output_error = self.tick_math.torques(
+            out, targets, sc, T, slope, self._gait.incline_deg, toe, toe_torque[0], nominal.tau
+        )
         return tau
 
     def _launch_tick(self, q: np.ndarray, v: np.ndarray, t: float) -> np.ndarray:
@@ -292,17 +290,8 @@ class WalkingController:
         return self.dynamics.evaluate(q, v, stance, dynamics=self.tracker.needs_dynamics)
 
     def _alip(self, out: OutputState):
-        """ALIP coordinates about the stance foot's pivots (:mod:`gaitlib.model.pivot`), relative
-        to the surface under them, and the CoM speed along the estimated slope [m/s]."""
-        p = out.stance_point_world_m  # the lateral plane's point, the sagittal's on the toe axis
-        planes = world_planes(
-            self._mass, out.com_world_m, out.com_velocity_world_mps, out.angular_momentum_about_com,
-            self._pivots[self._stance].world(p, out.stance_rotation),
-            out.stance_point_velocity_world_mps, p,
-        )  # fmt: skip
-        slope = math.radians(self.incline.estimate_deg)
-        vc = planes.com_velocity_mps
-        return planes, float(vc[0] * math.cos(slope) + vc[2] * math.sin(slope))
+        """The ALIP state and the CoM speed along the slope (:meth:`TickMath.alip`)."""
+        return self.tick_math.alip(out, self._stance, self.incline.estimate_deg)
 
     def _boarding(self, q: np.ndarray, v: np.ndarray, out: OutputState, t: float) -> bool:
         """Take a boarding step if the surface watch has a candidate and the sagittal momentum
