@@ -193,7 +193,7 @@ class time_parts:  # noqa: N801 (used like a function; restore() undoes it)
         if tick_math is not None:
             self._wrap(controller.footholds, "update", "footholds (update)")
             self._wrap(tick_math, "front", "targets, heading, ALIP (front)")
-            self._wrap(tick_math, "torques", "footholds in, tracking (torques)")
+            self._wrap(tick_math, "torques", "footholds + tracking (torques)")
         self._wrap(AnkleTorqueMPC, "solve", "MPC solve")
         self._wrap(controller.double_support, "evaluate", "double-support dynamics")
         # The simulator's side of each 0.5 ms step (per step, not per tick of the controller).
