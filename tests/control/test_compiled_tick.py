@@ -222,3 +222,33 @@ def test_missing_compiler_gives_the_numpy_tick_math_with_one_warning(
         made = make_tick_math(*parts, tracker, {}, 1.0, dynamics, folder=tmp_path)
     assert type(made) is TickMath
     assert len(caught) == 1 and "no C compiler" in str(caught[0].message)
+
+
+def test_the_loader_agrees_with_the_kernels_on_their_layout():
+    """compiled_tick (which must not import CasADi) and tick_kernels name the same padded
+    curve width and parameter counts."""
+    from gaitlib.control import compiled_tick
+    from gaitlib.model import tick_kernels
+
+    assert compiled_tick.MAX_COEFFICIENTS == tick_kernels.MAX_COEFFICIENTS
+    assert len(tick_kernels.TARGETS_PARAMETERS) == compiled_tick._N_TARGETS_P
+    assert len(tick_kernels.TORQUES_PARAMETERS) == compiled_tick._N_TORQUES_P
+
+
+def test_a_warm_controller_imports_neither_casadi_nor_the_optimizer(walking_library_path):
+    """With warm caches, building the walking controller (compiled dynamics and tick
+    arithmetic) loads the libraries without importing CasADi or gaitlib.optimization."""
+    import subprocess
+    import sys
+
+    from gaitlib.control.walking import WalkingController
+
+    WalkingController(walking_library_path)  # warms the default cache if needed
+    code = (
+        "import sys; from gaitlib.control.walking import WalkingController; "
+        f"c = WalkingController({str(walking_library_path)!r}); "
+        "assert type(c.tick_math).__name__ == 'CompiledTickMath', type(c.tick_math); "
+        "bad = [m for m in sys.modules if m == 'casadi' or m.startswith('gaitlib.optimization')]; "
+        "assert not bad, bad"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
