@@ -18,6 +18,7 @@ collaborator                what it decides
 ``FootholdPlanner``         lateral and sagittal footholds (:mod:`~gaitlib.control.placement`)
 ``AnkleController``         the stance toe torque and the MPC (:mod:`~gaitlib.control.ankle`)
 ``OutputTracker``           the other nine torques (:mod:`~gaitlib.control.tracking`)
+``TickMath``                targets to torques, NumPy or C (:mod:`~gaitlib.control.tick_math`)
 ==========================  ===================================================================
 
 One tick (:meth:`WalkingController.step`): map the state; phase ``s = (t − t_touchdown) / T``;
