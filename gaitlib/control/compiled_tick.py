@@ -130,7 +130,7 @@ class CompiledTickMath(TickMath):
         self._damping = float(tracker.config.output_damping)
 
     def front(self, out, q, curves, phase, nominal, stance, incline_deg, late_descent_mps):
-        """As :meth:`TickMath.front` (two C calls' worth of NumPy, in one)."""
+        """As :meth:`TickMath.front` (one C call)."""
         flat = getattr(out, "kernel_output", None)
         stacked = curves.stacked
         if flat is None or stacked.shape[1] > MAX_COEFFICIENTS:
