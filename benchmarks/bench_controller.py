@@ -41,7 +41,7 @@ from gaitlib.control.walking import WalkingController
 from gaitlib.sim.recording import CriteriaRecorder
 from gaitlib.sim.robot_io import RobotIO
 from gaitlib.sim.runner import run_scenario
-from gaitlib.sim.scenario import load_scenario
+from gaitlib.sim.scenario import flat_ground
 from gaitlib.sim.world import World
 
 try:
@@ -50,21 +50,6 @@ except ImportError:  # before the runner's step loop was sped up (to time the ol
     SurfaceProbe = None
 
 ROOT = Path(__file__).resolve().parents[1]
-
-SCENARIO = """
-schema_version = 1
-name = "bench-controller-flat"
-description = "flat ground, command at the gait speed"
-duration_s = {seconds}
-[robot]
-start_x_m = 0.0
-speed_profile = [[0, {speed}]]
-[[surfaces]]
-name = "ground"
-kind = "ground"
-start_x_m = -5.0
-length_m = 40.0
-"""
 
 
 def main() -> None:
@@ -101,10 +86,9 @@ def main() -> None:
     parts = time_parts(controller) if args.parts else None
     try:
         with tempfile.TemporaryDirectory() as tmp:
-            path = Path(tmp) / "flat.toml"
-            path.write_text(SCENARIO.format(seconds=args.seconds, speed=speed), encoding="utf-8")
+            scenario = flat_ground(args.seconds, speed, name="bench-controller-flat")
             cpu0 = time.process_time()
-            metrics = run_scenario(load_scenario(path), controller, Path(tmp) / "out", plots=False)
+            metrics = run_scenario(scenario, controller, Path(tmp) / "out", plots=False)
             cpu_s = time.process_time() - cpu0
     finally:
         if parts is not None:

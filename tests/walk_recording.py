@@ -28,20 +28,6 @@ RECORDING = HERE / "control" / "data" / "flat_walk.npz"
 LIBRARY = HERE.parent / "library" / "walking.h5"
 DURATION_S = 2.0
 
-SCENARIO = """
-schema_version = 1
-name = "recorded-flat-walk"
-duration_s = {seconds}
-[robot]
-start_x_m = 0.0
-speed_profile = [[0, {speed}]]
-[[surfaces]]
-name = "ground"
-kind = "ground"
-start_x_m = -5.0
-length_m = 40.0
-"""
-
 
 def library_digest(path: Path = LIBRARY) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
@@ -135,15 +121,14 @@ def record(path: Path = RECORDING) -> dict:
     """Walk, record, write ``path``; returns what was written."""
     from gaitlib.control.walking import WalkingController
     from gaitlib.sim.runner import run_scenario
-    from gaitlib.sim.scenario import load_scenario
+    from gaitlib.sim.scenario import flat_ground
 
     controller = WalkingController(LIBRARY)
     speed = next(iter(controller.gaits.values())).speed_mps
     tap = _Tap(controller)
     with tempfile.TemporaryDirectory() as tmp:
-        scenario = Path(tmp) / "flat.toml"
-        scenario.write_text(SCENARIO.format(seconds=DURATION_S, speed=speed), encoding="utf-8")
-        run_scenario(load_scenario(scenario), tap, Path(tmp) / "out", plots=False)
+        scenario = flat_ground(DURATION_S, speed, name="recorded-flat-walk")
+        run_scenario(scenario, tap, Path(tmp) / "out", plots=False)
     payload = _pack([tap.first] + [state for state, *_ in tap.ticks])
     payload |= {
         "t": np.array([t for _, t, _, _ in tap.ticks]),

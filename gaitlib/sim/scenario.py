@@ -48,6 +48,7 @@ __all__ = [
     "SensorNoise",
     "Surface",
     "SurfaceKind",
+    "flat_ground",
     "load_scenario",
     "scenario_from_dict",
 ]
@@ -447,6 +448,24 @@ def scenario_from_dict(data: dict[str, Any], path: Path | None = None) -> Scenar
             course=tuple(course),
             gantry=gantry,
         ),
+    )
+
+
+def flat_ground(duration_s: float, speed_mps: float, name: str = "flat-ground") -> Scenario:
+    """Level ground 40 m long, the robot at x = 0 commanded ``speed_mps`` from the start: the
+    world of ``benchmarks/bench_controller.py`` and of the recorded walk of the tests.
+
+    Raises:
+        ScenarioError: a duration or speed the scenario format refuses.
+    """
+    return scenario_from_dict(
+        {
+            "schema_version": 1,
+            "name": name,
+            "duration_s": duration_s,
+            "robot": {"start_x_m": 0.0, "speed_profile": [[0.0, speed_mps]]},
+            "surfaces": [{"name": "ground", "kind": "ground", "start_x_m": -5.0, "length_m": 40.0}],
+        }
     )
 
 
