@@ -134,7 +134,10 @@ def main() -> None:
         f"CPU {1e6 * cpu_s / steps:.1f} µs (the run's CPU, output files included)"
     )
     print(f"real-time factor (simulation + control): {metrics['real_time_factor']:.2f}")
-    print("budget: 500 µs per tick (2 kHz), aim 200 µs")
+    print(
+        "budget: 500 µs per tick (2 kHz); targets (issue 16): median ≤ 100 µs (aim 50), "
+        "p99 ≤ 250 µs, RTF ≥ 3, build ≤ 5 s"
+    )
     print(
         json.dumps(
             {
