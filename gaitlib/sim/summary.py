@@ -11,7 +11,7 @@ import json
 from dataclasses import asdict
 from pathlib import Path
 
-from gaitlib.sim.montecarlo import REQUIRED_SUCCESS_RATE
+from gaitlib.sim.montecarlo import REQUIRED_SUCCESS_RATE, file_sha256
 from gaitlib.sim.pushes import PushSweep
 from gaitlib.sim.runner import ANKLE_TORQUE_BAND_NM, _shown, write_text_atomic
 
@@ -128,7 +128,11 @@ def write_summary(
             from gaitlib.sim.plots import write_success_plots
 
             plots = write_success_plots(out_dir, drawn)
-    robot = "gaitlib's generated Cassie" if mjcf is None else f"the MJCF `{mjcf}`"
+    robot = (
+        "gaitlib's generated Cassie"
+        if mjcf is None
+        else f"the MJCF `{Path(mjcf).name}` (sha256 `{file_sha256(mjcf)}`, read from `{mjcf}`)"
+    )
     shown_library = _shown(library) if library is not None else None
     runs_text = "one run per row" if seeds <= 1 else f"{seeds} runs per row (Monte Carlo below)"
     lines = [

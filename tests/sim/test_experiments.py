@@ -138,10 +138,18 @@ def test_the_push_sweep_adds_a_table_of_survived_and_fallen_forces_per_direction
 
 
 def test_the_summary_says_which_robot_model_ran(tmp_path):
-    """gaitlib's generated Cassie by default, else the MJCF file given (``--mjcf``)."""
+    """gaitlib's generated Cassie by default, else the MJCF file given (``--mjcf``), by its
+    name, the SHA-256 of its bytes and the path it was read from."""
+    import hashlib
+
     from gaitlib.sim.experiments import _write_summary
 
     _write_summary(tmp_path, [], "walking.h5", 0)
     assert "Robot model: gaitlib's generated Cassie" in (tmp_path / "summary.md").read_text()
-    _write_summary(tmp_path, [], "walking.h5", 0, mjcf="agility/cassie.xml")
-    assert "Robot model: the MJCF `agility/cassie.xml`" in (tmp_path / "summary.md").read_text()
+    mjcf = tmp_path / "agility" / "cassie.xml"
+    mjcf.parent.mkdir()
+    mjcf.write_text("<mujoco model='cassie'/>\n")
+    sha = hashlib.sha256(b"<mujoco model='cassie'/>\n").hexdigest()
+    _write_summary(tmp_path, [], "walking.h5", 0, mjcf=mjcf)
+    expected = f"Robot model: the MJCF `cassie.xml` (sha256 `{sha}`, read from `{mjcf}`)."
+    assert expected in (tmp_path / "summary.md").read_text()
