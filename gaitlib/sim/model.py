@@ -130,7 +130,7 @@ def _strip_missing_assets(spec: mujoco.MjSpec, base: Path, source: Path) -> None
         f"{_asset_path(spec, base, spec.meshdir, '.').resolve()}; "
         "loading without their visual geoms",
         MissingMeshWarning,
-        stacklevel=3,
+        stacklevel=1,  # one location, so Python shows it once per process, not per loader
     )
 
 
