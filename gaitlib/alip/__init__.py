@@ -17,13 +17,16 @@ Modules, in the order data flows through them:
 * :mod:`~gaitlib.alip.nominal`: :class:`NominalStep` and a synthetic Cassie-like gait.
 * :mod:`~gaitlib.alip.foot_placement`: the lateral foot-placement procedure.
 * :mod:`~gaitlib.alip.placement_table`: its trilinear lookup table for the 2 kHz loop.
-* :mod:`~gaitlib.alip.linearization`, :mod:`~gaitlib.alip.box_qp`, :mod:`~gaitlib.alip.mpc`:
-  the sagittal ankle-torque MPC (linear model, QP solver, controller).
+* :mod:`~gaitlib.alip.linearization`, :mod:`~gaitlib.alip.box_qp`, :mod:`~gaitlib.alip.mpc`,
+  :mod:`~gaitlib.alip.mpc_config`: the sagittal ankle-torque MPC (linear model, QP solver,
+  controller, settings).
 
 Against real gaits (notebook 01, ``scripts/make_figures.py``; not imported here):
 :mod:`~gaitlib.alip.gait_samples` (a stored domain in ALIP coordinates),
 :mod:`~gaitlib.alip.compare` (the ALIP integrated along it), :mod:`~gaitlib.alip.impact_check`
-(the impact map against its impacts) and :mod:`~gaitlib.alip.library_path` (the shipped file).
+(the impact map against its impacts), :mod:`~gaitlib.alip.impact_full_order` (the design
+model's impact linearized in the ALIP state, which the controller's two-step MPC may use) and
+:mod:`~gaitlib.alip.library_path` (the shipped file).
 
 NumPy only: no optimization or integration library is imported by this package.
 """
@@ -60,6 +63,7 @@ from gaitlib.alip.mpc import (
     PAPER_ANKLE_TORQUE_BOUND_NM,
     AnkleTorqueMPC,
     CondensedQP,
+    ImpactMap,
     MPCConfig,
     MPCNotBuiltError,
     MPCResult,
@@ -109,6 +113,7 @@ __all__ = [
     "FootPlacementTable",
     "HeightProfile",
     "ImpactGeometryError",
+    "ImpactMap",
     "Integrator",
     "LateralFootPlacement",
     "LinearizedStep",

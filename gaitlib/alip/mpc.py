@@ -35,9 +35,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from gaitlib.alip.box_qp import solve_box_lowrank_qp
-from gaitlib.alip.height import check_positive
 from gaitlib.alip.impact import impact_jacobian
 from gaitlib.alip.linearization import LinearizedStep, interval_transition
+from gaitlib.alip.mpc_config import PAPER_ANKLE_TORQUE_BOUND_NM, ImpactMap, MPCConfig
 from gaitlib.alip.nominal import NominalStep, Plane
 from gaitlib.errors import ConfigError, GaitlibError
 
@@ -45,14 +45,11 @@ __all__ = [
     "PAPER_ANKLE_TORQUE_BOUND_NM",
     "AnkleTorqueMPC",
     "CondensedQP",
+    "ImpactMap",
     "MPCConfig",
     "MPCResult",
     "MPCStatus",
 ]
-
-PAPER_ANKLE_TORQUE_BOUND_NM = 23.0
-"""Stance ankle torque bound of the paper's MPC QP [N·m] (robust-walking-paper, hardware
-results)."""
 
 
 class MPCStatus(enum.Enum):
@@ -68,76 +65,6 @@ class MPCStatus(enum.Enum):
     """The solver hit its iteration limit."""
     SOLVER_ERROR = "solver_error"
     """The solver raised or returned non-finite numbers."""
-
-
-@dataclass(frozen=True)
-class MPCConfig:
-    """Settings of the ankle-torque MPC.
-
-    Attributes:
-        dt_s: Length of the prediction and torque intervals [s]; adjusted to divide
-            the step duration, in [0.002, 0.2].
-        horizon_steps: 1 = rest of the current step; 2 = also the next step through the
-            linearized impact map.
-        end_L_weight: w_L on δL at the end of the current step [1/(kg·m²/s)²], >= 0.
-        end_theta_weight: w_θ on δθ at the end of the current step [1/rad²], >= 0.
-        next_end_L_weight: Same for the end of the next step (``horizon_steps=2`` only).
-        next_end_theta_weight: Same for θ at the end of the next step.
-        torque_weight: ρ on ∫ (u − u*)² dt [1/((N·m)²·s)], > 0.
-        torque_bound_nm: ū in |u| ≤ ū [N·m], > 0 (the paper's QP uses 23).
-        sole_moment_bound_nm: s̄ in |u + λ*(s)| ≤ s̄ [N·m], > 0: the ground moment about the
-            sole midpoint, which keeps the centre of pressure on the sole, for a nominal that
-            gives its lever λ* (:attr:`NominalStep.sole_lever_nm`; ignored without one).
-        max_iterations: Newton iteration limit of the QP solver.
-        tolerance: Relative dual-residual tolerance of the QP solver.
-    """
-
-    dt_s: float = 0.02
-    horizon_steps: int = 1
-    end_L_weight: float = 1.0
-    end_theta_weight: float = 0.0
-    next_end_L_weight: float = 1.0
-    next_end_theta_weight: float = 0.0
-    torque_weight: float = 1e-2
-    torque_bound_nm: float = PAPER_ANKLE_TORQUE_BOUND_NM
-    sole_moment_bound_nm: float = PAPER_ANKLE_TORQUE_BOUND_NM
-    max_iterations: int = 30
-    tolerance: float = 1e-10
-
-    def __post_init__(self) -> None:
-        interval = check_positive("dt_s", self.dt_s)
-        if not 0.002 <= interval <= 0.2:
-            raise ConfigError("dt_s", self.dt_s, "an interval in [0.002, 0.2] s")
-        if self.horizon_steps not in (1, 2) or isinstance(self.horizon_steps, bool):
-            raise ConfigError("horizon_steps", self.horizon_steps, "1 or 2")
-        for name in (
-            "end_L_weight",
-            "end_theta_weight",
-            "next_end_L_weight",
-            "next_end_theta_weight",
-        ):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0.0):
-                raise ConfigError(name, value, "a finite weight >= 0")
-        if not self._terminal_weights():
-            raise ConfigError(
-                "end_L_weight", self.end_L_weight, "> 0 for at least one terminal term"
-            )
-        check_positive("torque_weight", self.torque_weight)
-        check_positive("torque_bound_nm", self.torque_bound_nm)
-        check_positive("sole_moment_bound_nm", self.sole_moment_bound_nm)
-        if not (isinstance(self.max_iterations, int) and 1 <= self.max_iterations <= 1000):
-            raise ConfigError("max_iterations", self.max_iterations, "an integer in [1, 1000]")
-        tolerance = check_positive("tolerance", self.tolerance)
-        if tolerance >= 1e-2:
-            raise ConfigError("tolerance", self.tolerance, "a tolerance in (0, 1e-2)")
-
-    def _terminal_weights(self) -> list[tuple[int, float]]:
-        """(row, weight) of the active terminal terms: rows θ_end, L_end, θ_next, L_next."""
-        rows = [(0, self.end_theta_weight), (1, self.end_L_weight)]
-        if self.horizon_steps == 2:
-            rows += [(2, self.next_end_theta_weight), (3, self.next_end_L_weight)]
-        return [(row, float(weight)) for row, weight in rows if weight > 0.0]
 
 
 @dataclass(frozen=True)
@@ -212,10 +139,11 @@ class AnkleTorqueMPC:
     """Ankle-torque MPC of one sagittal nominal step: ``build`` once, ``solve`` every tick.
 
     Args:
-        config: Horizon, weights, bound and interval.
+        config: Horizon, weights, bound and interval (default: :class:`MPCConfig`'s).
     """
 
-    def __init__(self, config: MPCConfig = MPCConfig()) -> None:
+    def __init__(self, config: MPCConfig | None = None) -> None:
+        config = MPCConfig() if config is None else config
         if not isinstance(config, MPCConfig):
             raise ConfigError("config", config, "an MPCConfig")
         self.config = config
@@ -228,11 +156,14 @@ class AnkleTorqueMPC:
         Args:
             nominal: The sagittal nominal step (the next step is ``nominal.next_step()``).
             impact_jacobian_2x2: ∂(θ⁺, L⁺)/∂(θ⁻, L⁻) to use for ``horizon_steps=2``; default
-                the linearized reduced impact map at the nominal end of step.
+                the linearized reduced impact map at the nominal end of step (required with
+                ``impact_map=FULL_ORDER``: the gait's full-order touchdown is not in
+                ``nominal``).
 
         Raises:
             ConfigError: The nominal is not sagittal or leans past ±80° (the linearization
-                needs cos θ* > 0), or the Jacobian is not a finite 2 × 2.
+                needs cos θ* > 0), the Jacobian is not a finite 2 × 2, or it is missing for
+                ``impact_map=FULL_ORDER``.
         """
         if not isinstance(nominal, NominalStep) or nominal.plane is not Plane.SAGITTAL:
             raise ConfigError("nominal", nominal, "a sagittal NominalStep")
@@ -253,6 +184,10 @@ class AnkleTorqueMPC:
             following = LinearizedStep(
                 nominal.next_step(), N, cfg.torque_bound_nm, cfg.sole_moment_bound_nm
             )
+            if impact_jacobian_2x2 is None and cfg.impact_map is ImpactMap.FULL_ORDER:
+                raise ConfigError(
+                    "impact_jacobian_2x2", None, "the full-order Jacobian (impact_map='full_order')"
+                )
             if impact_jacobian_2x2 is None:
                 J = impact_jacobian(
                     nominal.theta_rad[-1],

@@ -30,6 +30,7 @@ from gaitlib.alip import (
     Plane,
     TableGridSpec,
 )
+from gaitlib.control.ankle import build_domain_mpc
 from gaitlib.control.output_dynamics import OUTPUT_NAMES
 from gaitlib.control.table_cache import placement_table
 from gaitlib.errors import GaitlibError
@@ -313,9 +314,8 @@ def _control_domain(domain, side: Side, T, robot, mpc_config, gait) -> ControlDo
     s = (t - t[0]) / (t[-1] - t[0])
     extras = domain.extras
     q = np.asarray(domain.q, dtype=float)
-    R, R_swing = _frame_rotations(
-        robot, q, (domain.contact_frame, _other_foot(domain.contact_frame, stance))
-    )
+    swing = _other_foot(domain.contact_frame, stance)
+    R, R_swing = _frame_rotations(robot, q, (domain.contact_frame, swing))
     wrench = np.asarray(domain.wrench, dtype=float)
     # The ALIP is about the pivot on the toe axis: docs/decisions/0301-alip-pivot.md
     stale = stale_pivot(robot, domain.contact_frame, q[0], extras.get(PIVOT_EXTRA))
@@ -344,8 +344,7 @@ def _control_domain(domain, side: Side, T, robot, mpc_config, gait) -> ControlDo
             step_vector_m=(float(end[horizontal]), float(end[7])),
             sole_lever_nm=lever if plane is Plane.SAGITTAL else None,
         )
-    mpc = AnkleTorqueMPC(mpc_config)
-    mpc.build(steps[Plane.SAGITTAL])
+    mpc = build_domain_mpc(mpc_config, steps[Plane.SAGITTAL], robot, domain, swing)
     table_arrays = getattr(gait, "tables", {}).get(f"{PLACEMENT_TABLE}_{stance}")
     if table_arrays is not None:
         placement = FootPlacementTable.from_arrays(dict(table_arrays))
@@ -368,7 +367,7 @@ def _control_domain(domain, side: Side, T, robot, mpc_config, gait) -> ControlDo
             q[-1],
             np.asarray(domain.v, dtype=float)[-1],
             domain.contact_frame,
-            _other_foot(domain.contact_frame, stance),
+            swing,
         ),
     )
 

@@ -13,6 +13,7 @@ import gaitlib.alip.mpc as mpc_module
 from gaitlib.alip import (
     AnkleTorqueMPC,
     BoxQPSolution,
+    ImpactMap,
     Integrator,
     MPCConfig,
     MPCStatus,
@@ -415,3 +416,18 @@ def test_a_sole_lever_bounds_the_moment_about_the_sole_too(nominal, horizon_step
     u = np.interp(midpoints, levered.s, levered.u_nm)
     np.testing.assert_allclose(step.lo + u, np.maximum(-23.0, -20.0 - c))
     np.testing.assert_allclose(step.hi + u, np.minimum(23.0, 20.0 - c))
+
+
+def test_the_impact_map_is_a_validated_setting_and_full_order_needs_its_jacobian(nominal):
+    """``impact_map`` takes the enum or its value and names itself when refused; a two-step
+    MPC told to use the full-order map refuses to build without that map's Jacobian (a
+    one-step MPC needs none)."""
+    assert MPCConfig(impact_map="full_order").impact_map is ImpactMap.FULL_ORDER
+    assert MPCConfig().impact_map is ImpactMap.REDUCED
+    with pytest.raises(ConfigError, match="impact_map"):
+        MPCConfig(impact_map="exact")
+    two_step = AnkleTorqueMPC(MPCConfig(horizon_steps=2, impact_map=ImpactMap.FULL_ORDER))
+    with pytest.raises(ConfigError, match="impact_jacobian_2x2"):
+        two_step.build(nominal)
+    two_step.build(nominal, impact_jacobian_2x2=np.eye(2))
+    AnkleTorqueMPC(MPCConfig(impact_map="full_order")).build(nominal)
