@@ -5,7 +5,7 @@ two-step with the full-order one) through gaitlib's Monte Carlo machinery (seed 
 seeds 1… perturbed by ``recipes/perturbations.toml``), one process, and prints per row and
 setting: passed runs, falls, the largest stance-ankle demand before the clip, the worst share
 of stance within ±23 N·m, and (from seed 0's ``timeseries.csv``) the share of foot-down time
-with the applied toe torque at the ±23 N·m bound.
+with the applied toe torque at the ±23 N·m bound and the mean touchdown peak of that torque.
 
     PYTHONPATH=. python scripts/impact_map_runs.py --out /tmp/impact_runs \\
         --rows treadmill_flat_2.0mps treadmill_incline_8deg_2.0mps --seeds 2 [--mjcf FILE]
@@ -26,7 +26,7 @@ from gaitlib.sim.experiments import (
     default_perturbations,
     default_scenario_dir,
 )
-from gaitlib.sim.montecarlo import make_jobs, run_jobs
+from gaitlib.sim.montecarlo import finished_record, make_jobs, run_jobs
 from gaitlib.sim.perturbation import load_perturbation_ranges
 
 LIBRARY = Path(__file__).resolve().parents[1] / "library" / "walking.h5"
@@ -52,6 +52,22 @@ def at_bound_share(timeseries: Path) -> float:
     return at / down if down else float("nan")
 
 
+def touchdown_peak(timeseries: Path, window_s: float = 0.1) -> float:
+    """Mean over touchdowns of the largest |stance toe torque| in the first ``window_s`` of
+    the new stance (the spikes the paper's full-order impact map was for) [N·m]."""
+    with timeseries.open() as f:
+        rows = list(csv.DictReader(f))
+    t = np.array([float(r["t_s"]) for r in rows])
+    peaks = []
+    for side in ("left", "right"):
+        down = np.array([float(r[f"{side}_contact"]) > 0.5 for r in rows])
+        torque = np.abs([float(r[f"{side}_ankle_torque_Nm"]) for r in rows])
+        for i in np.flatnonzero(down[1:] & ~down[:-1]) + 1:
+            window = (t >= t[i]) & (t < t[i] + window_s) & down
+            peaks.append(float(torque[window].max()))
+    return float(np.mean(peaks)) if peaks else float("nan")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, required=True)
@@ -59,6 +75,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=1)
     parser.add_argument("--mjcf", default=None)
     parser.add_argument("--settings", nargs="+", default=list(SETTINGS))
+    parser.add_argument("--report-only", action="store_true", help="do not simulate")
     args = parser.parse_args()
     library = LIBRARY
     by_name = {e.scenario: e for e in PAPER_EXPERIMENTS}
@@ -78,9 +95,17 @@ def main() -> None:
         )  # fmt: skip
         out = args.out / setting
         records: dict[str, list] = {}
-        run_jobs(
-            out, jobs, lambda job, rec, _r, seen=records: seen.setdefault(job.row, []).append(rec)
-        )
+        if args.report_only:
+            for job in jobs:
+                record = finished_record(out, job)
+                if record is not None:
+                    records.setdefault(job.row, []).append(record)
+        else:
+            run_jobs(
+                out,
+                jobs,
+                lambda job, rec, _r, seen=records: seen.setdefault(job.row, []).append(rec),
+            )
         results[setting] = records
     for row in args.rows:
         for setting in args.settings:
@@ -89,6 +114,7 @@ def main() -> None:
             ankle = [m.get("criteria", {}).get("ankle_torque", {}) for m in metrics]
             ts = args.out / setting / row / "timeseries.csv"
             share = at_bound_share(ts) if ts.exists() else float("nan")
+            peak = touchdown_peak(ts) if ts.exists() else float("nan")
             print(
                 json.dumps(
                     {
@@ -104,6 +130,7 @@ def main() -> None:
                             (a.get("fraction_within_band", np.nan) for a in ankle), default=np.nan
                         ),
                         "seed0_at_bound": share,
+                        "seed0_touchdown_peak_Nm": peak,
                         "reasons": sorted(
                             {x for m in metrics for x in m.get("failure_reasons", [])}
                         ),

@@ -16,8 +16,10 @@ the gait's outputs hold through a step and what the reduced map
 (:func:`~gaitlib.alip.impact.impact_jacobian`) holds:
 
 * θ⁻ varies at fixed pendulum length r (the MPC's δr = 0) and fixed lateral CoM angle, both
-  feet where they are (the step vector P fixed), the pelvis orientation fixed, the closed
-  chains closed: 20 rows on the 20 velocity coordinates, so the direction is unique;
+  feet held by their contact rows (so the step vector P is fixed but for the feet's roll about
+  their sole lines, which moves the pivots 5.8 cm above them by ~2e-4 m/rad), the pelvis
+  orientation fixed, the closed chains closed: 20 rows on the 20 velocity coordinates, so
+  the direction is unique;
 * L⁻ varies at fixed ṙ and lateral L, with the old foot still, the chains closed, and the
   pelvis angular velocity and the swing foot's velocity (the 5 rows of its contact) fixed:
   again 20 rows, unique.

@@ -11,7 +11,7 @@ u ≈ the toe torque and the MPC's own bounds (±23 N·m on u, ±23 N·m on the 
 midpoint) already keep the demand near ±23 N·m (``docs/decisions/0301-alip-pivot.md``).
 With ``mpc.horizon_steps = 2`` and ``mpc.impact_map = "full_order"`` each domain's MPC
 predicts through the design model's impact at the gait's touchdown, linearized in the ALIP
-state (:func:`build_domain_mpc`, ~3 ms a domain, so not cached;
+state (:func:`gaitlib.control.domain_mpc.build_domain_mpc`, ~3 ms a domain, so not cached;
 ``docs/decisions/0303-full-order-impact-map.md``).
 """
 
@@ -19,19 +19,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar, NamedTuple
+from typing import ClassVar, NamedTuple
 
-from gaitlib.alip import AnkleTorqueMPC, ImpactMap, MPCConfig, NominalStep
-from gaitlib.alip.impact_full_order import full_order_impact_jacobian
+from gaitlib.alip import MPCConfig
 from gaitlib.control import settings as s
-from gaitlib.errors import GaitlibError
+from gaitlib.control.gaits import ControlDomain
 from gaitlib.side import Side
 from gaitlib.units import GRAVITY_MPS2
 
-if TYPE_CHECKING:  # gaits.py builds its domains' MPCs with build_domain_mpc
-    from gaitlib.control.gaits import ControlDomain
-
-__all__ = ["AnkleConfig", "AnkleController", "ToeTorque", "build_domain_mpc"]
+__all__ = ["AnkleConfig", "AnkleController", "ToeTorque"]
 
 
 @dataclass(frozen=True)
@@ -129,25 +125,3 @@ class AnkleController:
         demand = nominal_Nm + correction * (min(1.0, since_touchdown_s / ramp) if ramp > 0 else 1.0)
         bound = self.config.mpc.torque_bound_nm
         return ToeTorque(min(max(demand, -bound), bound), demand)
-
-
-def build_domain_mpc(
-    config: MPCConfig, nominal: NominalStep, robot, domain, new_contact_frame: str
-) -> AnkleTorqueMPC:
-    """The built MPC of a gait domain, with the full-order impact Jacobian of its touchdown
-    (the end of ``domain``: ``q[-1]``, ``v[-1]``) when ``config`` asks for it.
-
-    Raises:
-        GaitlibError: The full-order map is asked for and the domain has no samples (an
-            interpolated gait whose sources differ in shape), or its lift is singular.
-    """
-    mpc = AnkleTorqueMPC(config)
-    jacobian = None
-    if config.horizon_steps == 2 and config.impact_map is ImpactMap.FULL_ORDER:
-        if domain.q is None or domain.v is None:
-            raise GaitlibError("the full-order impact map needs the domain's samples q and v")
-        jacobian = full_order_impact_jacobian(
-            robot, domain.q[-1], domain.v[-1], domain.contact_frame, new_contact_frame
-        ).jacobian
-    mpc.build(nominal, jacobian)
-    return mpc

@@ -30,7 +30,7 @@ from gaitlib.alip import (
     Plane,
     TableGridSpec,
 )
-from gaitlib.control.ankle import build_domain_mpc
+from gaitlib.control.domain_mpc import build_domain_mpc
 from gaitlib.control.output_dynamics import OUTPUT_NAMES
 from gaitlib.control.table_cache import placement_table
 from gaitlib.errors import GaitlibError

@@ -9,7 +9,7 @@ import pytest
 
 from gaitlib.alip import AnkleTorqueMPC, ImpactMap, MPCConfig
 from gaitlib.alip.impact_full_order import full_order_impact_jacobian
-from gaitlib.control.ankle import build_domain_mpc
+from gaitlib.control.domain_mpc import build_domain_mpc
 from gaitlib.control.gaits import ControlGait
 from gaitlib.errors import GaitlibError
 from gaitlib.side import Side
