@@ -9,6 +9,10 @@ torque is bounded to the MPC's ±``torque_bound_nm``. The value before that boun
 (``docs/decisions/0008-ankle.md``). The ALIP's sagittal u is about the pivot on the toe axis, so
 u ≈ the toe torque and the MPC's own bounds (±23 N·m on u, ±23 N·m on the moment about the sole
 midpoint) already keep the demand near ±23 N·m (``docs/decisions/0301-alip-pivot.md``).
+With ``mpc.horizon_steps = 2`` and ``mpc.impact_map = "full_order"`` each domain's MPC
+predicts through the design model's impact at the gait's touchdown, linearized in the ALIP
+state (:func:`gaitlib.control.domain_mpc.build_domain_mpc`, ~3 ms a domain, so not cached;
+``docs/decisions/0303-full-order-impact-map.md``).
 """
 
 from __future__ import annotations
@@ -43,7 +47,11 @@ class AnkleConfig:
         high=1.0,
         high_open=True,
     )
-    mpc: MPCConfig = s.section(MPCConfig, "the MPC's settings (bound ±23 N·m as in the paper)")
+    mpc: MPCConfig = s.section(
+        MPCConfig,
+        "the MPC's settings (bound ±23 N·m as in the paper); the horizon: horizon_steps = 1, "
+        "or 2 through the touchdown with impact_map = 'reduced' or 'full_order' (record 0303)",
+    )
 
     def __post_init__(self) -> None:
         s.validate(self)
