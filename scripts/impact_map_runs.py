@@ -1,11 +1,12 @@
 """Decision 0303's runs: the MPC's horizon and impact map, side by side on a few rows.
 
-Runs each row under the three ankle settings (one-step; two-step with the reduced impact map;
-two-step with the full-order one) through gaitlib's Monte Carlo machinery (seed 0 nominal,
-seeds 1… perturbed by ``recipes/perturbations.toml``), one process, and prints per row and
-setting: passed runs, falls, the largest stance-ankle demand before the clip, the worst share
-of stance within ±23 N·m, and (from seed 0's ``timeseries.csv``) the share of foot-down time
-with the applied toe torque at the ±23 N·m bound and the mean touchdown peak of that torque.
+Runs each row under the three ankle settings (one-step; two-step with the reduced impact
+map; two-step with the full-order one) through gaitlib's Monte Carlo machinery (seed 0
+nominal, seeds 1… perturbed by ``recipes/experiments/perturbations.toml``), one process, and
+prints per row and setting: passed runs, falls, the largest stance-ankle demand before the
+clip, the worst share of stance within ±23 N·m, and (from seed 0's ``timeseries.csv``) the
+share of foot-down time with the applied toe torque at the ±23 N·m bound and the mean
+touchdown peak of that torque.
 
     PYTHONPATH=. python scripts/impact_map_runs.py --out /tmp/impact_runs \\
         --rows treadmill_flat_2.0mps treadmill_incline_8deg_2.0mps --seeds 2 [--mjcf FILE]
