@@ -31,6 +31,7 @@ from gaitlib.control.heading import HeadingConfig
 from gaitlib.control.launch import LaunchConfig
 from gaitlib.control.placement import PlacementConfig
 from gaitlib.control.speed_tracking import SpeedTrackingConfig
+from gaitlib.control.step_up import StepUpConfig
 from gaitlib.control.surface_watch import SurfaceConfig
 from gaitlib.control.touchdown import TouchdownConfig
 from gaitlib.control.tracking import Tracking, TrackingConfig
@@ -44,6 +45,7 @@ __all__ = [
     "LaunchConfig",
     "PlacementConfig",
     "SpeedTrackingConfig",
+    "StepUpConfig",
     "SurfaceConfig",
     "TouchdownConfig",
     "Tracking",
@@ -59,6 +61,7 @@ class WalkingConfig:
 
     tracking: TrackingConfig = s.section(TrackingConfig, "output tracking and torque limits")
     touchdown: TouchdownConfig = s.section(TouchdownConfig, "touchdown detection")
+    step_up: StepUpConfig = s.section(StepUpConfig, "lifting a swing foot caught on an edge")
     gait_selection: GaitSelectionConfig = s.section(
         GaitSelectionConfig, "gaits, bands, speed ladder, incline estimate"
     )

@@ -40,6 +40,8 @@ class ControllerStatus:
             recovers from the change).
         boarding_steps: Steps taken back because their stance foot came down on a surface
             moving ``boarding_speed_mps`` or more faster than the last (onto a walkway).
+        step_ups: Steps whose swing foot was caught on an edge and lifted
+            (:mod:`~gaitlib.control.step_up`).
         overspeed_steps: Steps started ``overspeed_mps`` or more faster than aimed for (off a
             walkway onto still ground); their bound for longer steps is raised.
         fallbacks: Counts by kind: ``invalid_state``, ``tick_error``, ``mpc``, ``forced_step``,
@@ -67,6 +69,7 @@ class ControllerStatus:
     surface_changes: int = 0
     boarding_steps: int = 0
     overspeed_steps: int = 0
+    step_ups: int = 0
     fallbacks: dict[str, int] = field(default_factory=dict)
     last_fault: str | None = None
 

@@ -9,6 +9,7 @@ collaborator                what it decides
 ``StateMap``, ``RigidLegs`` the measured state in design coordinates, the swing leg made rigid
 ``OutputDynamics``          the nine outputs ``y = h(q)`` and ``ÿ = A u + b``
 ``TouchdownDetector``       when a step ends (:mod:`~gaitlib.control.touchdown`)
+``StepUpReflex``            a swing foot caught on an edge lifted (:mod:`~gaitlib.control.step_up`)
 ``InclineEstimator``        the incline under the stance foot (:mod:`~gaitlib.control.incline`)
 ``GaitBank``/``Selector``   each step's gait (:mod:`~gaitlib.control.gait_selection`)
 ``SpeedTracker``            the speed aimed for (:mod:`~gaitlib.control.speed_tracking`)
@@ -55,6 +56,7 @@ from gaitlib.control.speed_tracking import SpeedTracker
 from gaitlib.control.state_map import StateMap
 from gaitlib.control.status import ControllerStatus
 from gaitlib.control.step_targets import StepCurves, onto_slope
+from gaitlib.control.step_up import StepUpReflex
 from gaitlib.control.surface_watch import SurfaceWatch
 from gaitlib.control.touchdown import TouchdownDetector
 from gaitlib.control.tracking import OutputTracker, RigidLegs
@@ -110,6 +112,7 @@ class WalkingController:
         self.double_support = make_double_support_dynamics(robot, compiled=compiled)
         self.tracker = OutputTracker(cfg.tracking, robot.torque_limits(), self.dynamics)
         self.touchdown = TouchdownDetector(cfg.touchdown)
+        self.step_up = StepUpReflex(cfg.step_up)
         self.incline = InclineEstimator(cfg.gait_selection.incline_filter_s)
         self.speed = SpeedTracker(cfg.speed)
         self.surface = SurfaceWatch(cfg.surface)
@@ -233,11 +236,8 @@ class WalkingController:
         self.speed.sample(alip[1])
         alip = alip[0]
         st.alip_state = (
-            alip.theta_sagittal_rad,
-            alip.L_sagittal,
-            alip.theta_lateral_rad,
-            alip.L_lateral,
-        )
+            alip.theta_sagittal_rad, alip.L_sagittal, alip.theta_lateral_rad, alip.L_lateral,
+        )  # fmt: skip
         st.alip_nominal = (
             nominal.theta_sagittal_rad, nominal.L_sagittal,
             nominal.theta_lateral_rad, nominal.L_lateral,
@@ -255,12 +255,11 @@ class WalkingController:
         footholds = self.footholds
         if footholds.apply(domain, alip, sc, T, self._curves.end(_Y), dv, targets, nominal, slope):
             st.count("placement", "lateral table query failed")
-        st.lateral_foothold_m, st.sagittal_offset_m = (
-            footholds.lateral_foothold_m,
-            footholds.offset_x_m,
-        )
+        st.lateral_foothold_m = footholds.lateral_foothold_m
+        st.sagittal_offset_m = footholds.offset_x_m
         if cfg.placement.terrain_height_correction:
             onto_slope(targets, self._gait.incline_deg, slope, sc, T)
+        st.step_ups += int(self.step_up.apply(out, targets, s, t - self._t0, T))
 
         toe = self._toe_index[self._stance]
         if self.ankle.due(sc):
@@ -350,6 +349,7 @@ class WalkingController:
         self._gait, self._stance, self._t0 = gait, stance, t0
         self._domain = gait.domains[stance]
         self.footholds.reset()
+        self.step_up.reset()
         boarding_mps = self.surface.start_step()
         self._curves = StepCurves(
             self._domain.alpha,

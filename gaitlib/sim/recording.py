@@ -119,8 +119,9 @@ class CriteriaRecorder:
             mask = masks[k]
             feet[side] = mask != 0
             if mask:
-                if mask != self._mask[k]:  # the surfaces under the foot changed
-                    label = self._label_of(mask)
+                onset = mask & ~self._mask[k]  # surfaces the foot starts touching
+                if onset:  # a foot that only stops touching one of two has not moved on
+                    label = self._label_of(onset)
                     if label != self._label[side]:
                         self._label[side] = label
                         self.foot_contacts.append((t, side, label))

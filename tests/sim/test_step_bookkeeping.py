@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from types import SimpleNamespace
 from typing import ClassVar
 
 import mujoco
@@ -45,6 +46,7 @@ class _ReferenceScan:
         self.r = recorder
         self.geom_body, self.root = m.geom_bodyid, m.body_rootid
         self.label = dict.fromkeys(SIDES)
+        self.last = {side: set() for side in SIDES}  # surfaces under each foot a step ago
         self.flight_since = dict.fromkeys(SIDES, None)
         self.seen: set[str] = set()
         self.touchdowns, self.foot_contacts, self.body_contacts = [], [], []
@@ -78,12 +80,15 @@ class _ReferenceScan:
         for side in SIDES:
             surfaces = on[side]
             feet[side] = bool(surfaces)
-            if surfaces:
-                off_course = sorted(s for s in surfaces if s not in r._rank)
-                label = off_course[0] if off_course else max(surfaces, key=r._rank.get)
+            started = surfaces - self.last[side]  # only a surface the foot starts touching
+            self.last[side] = surfaces
+            if started:
+                off_course = sorted(s for s in started if s not in r._rank)
+                label = off_course[0] if off_course else max(started, key=r._rank.get)
                 if label != self.label[side]:
                     self.label[side] = label
                     self.foot_contacts.append((t, side, label))
+            if surfaces:
                 since = self.flight_since[side]
                 if since is not None and t - since >= MIN_FLIGHT_S:
                     self.touchdowns.append((t, side))
@@ -278,3 +283,35 @@ def test_named_values_behave_as_a_read_only_mapping():
     np.testing.assert_array_equal(values.take(values.positions(("c", "a"))), [3.5, 1.0])
     with pytest.raises(TypeError):
         values["a"] = 2.0  # type: ignore[index]
+
+
+def _course_recorder(cassie) -> tuple[CriteriaRecorder, dict[str, int]]:
+    """A recorder on ground → treadmill, and the geom ids of the right sole and the surfaces."""
+    scenario = load_scenario(RECIPES / "paper" / "ground_to_treadmill_4deg_2.0mps.toml")
+    world = World(cassie, scenario)
+    m = world.model
+    recorder = CriteriaRecorder(world, scenario, [], np.zeros(0))
+    geoms = {name: m.geom(name).id for name in ("right-sole", "ground-surface", "treadmill-surface")}
+    return recorder, geoms
+
+
+def _scan(recorder: CriteriaRecorder, steps: list[list[tuple[int, int]]]) -> list[tuple]:
+    """Feed one contact list (geom pairs) per 0.5 ms step; the foot contacts recorded."""
+    for k, pairs in enumerate(steps):
+        contact = SimpleNamespace(geom=np.array(pairs, dtype=int).reshape(-1, 2))
+        recorder.contacts(SimpleNamespace(ncon=len(pairs), contact=contact), 5e-4 * k)
+    return [(side, label) for _, side, label in recorder.foot_contacts]
+
+
+def test_a_foot_that_only_stops_touching_one_of_two_surfaces_has_not_stepped_back(cassie):
+    """A foot put down across the end of the ground with its toe on the belt's edge touches
+    both; when the toe leaves the belt it starts touching nothing new, so no contact with the
+    ground is recorded (criterion on_surface: it never stepped back). A foot on the belt that
+    is carried back until it touches the ground does start touching it, and that is recorded."""
+    recorder, g = _course_recorder(cassie)
+    sole, ground, belt = g["right-sole"], g["ground-surface"], g["treadmill-surface"]
+    straddle = [[(sole, ground)], [(sole, ground), (sole, belt)], [(sole, ground)]]
+    assert _scan(recorder, straddle) == [("right", "ground"), ("right", "treadmill")]
+    recorder, _ = _course_recorder(cassie)
+    carried = [[(belt, sole)], [(belt, sole), (ground, sole)], [(ground, sole)]]
+    assert _scan(recorder, carried) == [("right", "treadmill"), ("right", "ground")]
