@@ -80,7 +80,7 @@ def test_the_lift_rates_are_the_time_derivatives_of_the_lift():
     reflex.apply(_outputs(0.0, 0.0), _targets(), 0.2, 0.2 * T, T)
     h = 1e-6
     for phase in (0.23, 0.27, 0.8, 0.9):
-        z0, dz0, ddz0 = _lift(reflex, phase)
+        _, dz0, ddz0 = _lift(reflex, phase)
         zp, dzp, _ = _lift(reflex, phase + h / T)
         zm, dzm, _ = _lift(reflex, phase - h / T)
         assert dz0 == pytest.approx((zp - zm) / (2 * h), rel=1e-5, abs=1e-7)
@@ -99,5 +99,5 @@ def test_a_new_step_forgets_the_caught_foot_and_lift_zero_turns_the_reflex_off()
 
 
 def test_a_search_window_past_the_hold_phase_is_refused():
-    with pytest.raises(ConfigError, match="step_up.max_phase"):
+    with pytest.raises(ConfigError, match=r"step_up\.max_phase"):
         StepUpConfig(max_phase=0.8, hold_phase=0.75)

@@ -291,7 +291,8 @@ def _course_recorder(cassie) -> tuple[CriteriaRecorder, dict[str, int]]:
     world = World(cassie, scenario)
     m = world.model
     recorder = CriteriaRecorder(world, scenario, [], np.zeros(0))
-    geoms = {name: m.geom(name).id for name in ("right-sole", "ground-surface", "treadmill-surface")}
+    names = ("right-sole", "ground-surface", "treadmill-surface")
+    geoms = {name: m.geom(name).id for name in names}
     return recorder, geoms
 
 
