@@ -73,6 +73,8 @@ class CriteriaRecorder:
                 side = self._foot.get(body)
                 self._robot_part[geom] = 2 if side is None else SIDES.index(side)
         self._mask = [0] * len(SIDES)  # surfaces under each foot at the last step (bits)
+        # Per foot, per surface (bit index): when the foot last touched it [s].
+        self._touched = [[-math.inf] * len(self._surface_names) for _ in SIDES]
         self._labels: dict[int, str] = {}  # surface label of a set of surfaces (bits)
         self._rank = {name: i for i, name in enumerate(scenario.course_names)}
         self._actuators = list(actuators)
@@ -119,8 +121,18 @@ class CriteriaRecorder:
             mask = masks[k]
             feet[side] = mask != 0
             if mask:
-                onset = mask & ~self._mask[k]  # surfaces the foot starts touching
-                if onset:  # a foot that only stops touching one of two has not moved on
+                # Surfaces the foot starts touching: not touched for MIN_FLIGHT_S (a sole across
+                # an edge chatters on both sides of it). A foot that only stops touching one of
+                # two surfaces has not moved on.
+                last, onset, i, bits = self._touched[k], 0, 0, mask
+                while bits:
+                    if bits & 1:
+                        if t - last[i] >= MIN_FLIGHT_S:
+                            onset |= 1 << i
+                        last[i] = t
+                    bits >>= 1
+                    i += 1
+                if onset:
                     label = self._label_of(onset)
                     if label != self._label[side]:
                         self._label[side] = label

@@ -46,7 +46,7 @@ class _ReferenceScan:
         self.r = recorder
         self.geom_body, self.root = m.geom_bodyid, m.body_rootid
         self.label = dict.fromkeys(SIDES)
-        self.last = {side: set() for side in SIDES}  # surfaces under each foot a step ago
+        self.touched = {side: {} for side in SIDES}  # surface → when the foot last touched it
         self.flight_since = dict.fromkeys(SIDES, None)
         self.seen: set[str] = set()
         self.touchdowns, self.foot_contacts, self.body_contacts = [], [], []
@@ -80,8 +80,10 @@ class _ReferenceScan:
         for side in SIDES:
             surfaces = on[side]
             feet[side] = bool(surfaces)
-            started = surfaces - self.last[side]  # only a surface the foot starts touching
-            self.last[side] = surfaces
+            # Only a surface the foot starts touching, after MIN_FLIGHT_S off it.
+            last = self.touched[side]
+            started = {x for x in surfaces if t - last.get(x, -math.inf) >= MIN_FLIGHT_S}
+            last.update(dict.fromkeys(surfaces, t))
             if started:
                 off_course = sorted(s for s in started if s not in r._rank)
                 label = off_course[0] if off_course else max(started, key=r._rank.get)
@@ -307,12 +309,16 @@ def _scan(recorder: CriteriaRecorder, steps: list[list[tuple[int, int]]]) -> lis
 def test_a_foot_that_only_stops_touching_one_of_two_surfaces_has_not_stepped_back(cassie):
     """A foot put down across the end of the ground with its toe on the belt's edge touches
     both; when the toe leaves the belt it starts touching nothing new, so no contact with the
-    ground is recorded (criterion on_surface: it never stepped back). A foot on the belt that
-    is carried back until it touches the ground does start touching it, and that is recorded."""
+    ground is recorded (criterion on_surface: it never stepped back), nor when a sole across
+    the edge chatters back onto the ground within MIN_FLIGHT_S. A foot on the belt that is
+    carried back until it touches the ground does start touching it, and that is recorded."""
     recorder, g = _course_recorder(cassie)
     sole, ground, belt = g["right-sole"], g["ground-surface"], g["treadmill-surface"]
     straddle = [[(sole, ground)], [(sole, ground), (sole, belt)], [(sole, ground)]]
     assert _scan(recorder, straddle) == [("right", "ground"), ("right", "treadmill")]
+    recorder, _ = _course_recorder(cassie)
+    chatter = [[(sole, ground), (sole, belt)], [(sole, belt)], [(sole, ground), (sole, belt)]]
+    assert _scan(recorder, chatter) == [("right", "treadmill")]  # ground again within 1 ms
     recorder, _ = _course_recorder(cassie)
     carried = [[(belt, sole)], [(belt, sole), (ground, sole)], [(ground, sole)]]
     assert _scan(recorder, carried) == [("right", "treadmill"), ("right", "ground")]
