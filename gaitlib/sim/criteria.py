@@ -116,8 +116,8 @@ class RunLog:
             (else the clipped joint torque).
         motor_torque_ratio: By motor, requested torque over its limit (N,) [-].
         touchdowns: ``(t_s, side)`` of each touchdown.
-        foot_contacts: ``(t_s, side, surface)`` whenever a foot starts touching a surface
-            (``"floor"`` for the catch floor).
+        foot_contacts: ``(t_s, side, surface)`` whenever a foot starts touching a surface,
+            after ``MIN_FLIGHT_S`` (50 ms) off it (``"floor"`` for the catch floor).
         body_contacts: ``(t_s, body)`` of robot bodies other than the feet touching a surface.
         course: The surfaces the robot must keep to, in order.
         steady_windows: ``(t0_s, t1_s, command_mps)`` spans of constant command.
