@@ -248,6 +248,13 @@ class FootholdPlanner:
                 dyd[row] += scale * self.offset_x_m * dw / T
                 ddyd[row] += scale * self.offset_x_m * ddw / T**2
 
+    def x_shift(self, s: float, T: float) -> tuple[float, float]:
+        """What :meth:`add_to` adds to the swing_foot_x target and to its rate at phase s."""
+        if self.config.sagittal_gain <= 0:
+            return 0.0, 0.0
+        w, dw, _ = smoothstep(s)
+        return self.offset_x_m * w, self.offset_x_m * dw / T
+
 
 def sagittal_offset(
     domain: ControlDomain,

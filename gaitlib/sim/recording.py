@@ -78,6 +78,8 @@ class CriteriaRecorder:
                 side = self._foot.get(body)
                 self._robot_part[geom] = 2 if side is None else SIDES.index(side)
         self._mask = [0] * len(SIDES)  # surfaces under each foot at the last step (bits)
+        # Per foot, per surface (bit index): when the foot last touched it [s].
+        self._touched = [[-math.inf] * len(self._surface_names) for _ in SIDES]
         self._labels: dict[int, str] = {}  # surface label of a set of surfaces (bits)
         self._rank = {name: i for i, name in enumerate(scenario.course_names)}
         self._actuators = list(actuators)
@@ -124,8 +126,19 @@ class CriteriaRecorder:
             mask = masks[k]
             feet[side] = mask != 0
             if mask:
-                if mask != self._mask[k]:  # the surfaces under the foot changed
-                    label = self._label_of(mask)
+                # Surfaces the foot starts touching: not touched for MIN_FLIGHT_S (a sole across
+                # an edge chatters on both sides of it). A foot that only stops touching one of
+                # two surfaces has not moved on.
+                last, onset, i, bits = self._touched[k], 0, 0, mask
+                while bits:
+                    if bits & 1:
+                        if t - last[i] >= MIN_FLIGHT_S:
+                            onset |= 1 << i
+                        last[i] = t
+                    bits >>= 1
+                    i += 1
+                if onset:
+                    label = self._label_of(onset)
                     if label != self._label[side]:
                         self._label[side] = label
                         self.foot_contacts.append((t, side, label))
