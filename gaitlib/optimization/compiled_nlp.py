@@ -10,7 +10,11 @@ and their
 derivatives are generated one direction at a time so the C stays small. The library is
 compiled with the system's C compiler and cached under ``gaitlib.cache.cache_dir("nlp")``,
 named by :func:`structure_key`; a fresh process loads it in milliseconds and gives IPOPT the
-parameters. Measurements behind the choices: ``docs/decisions/0600-nlp-build-once.md``.
+parameters. The constraint rows that bound one variable each (joint, attitude and torque
+limits) are not in the compiled ``g``: they reach IPOPT as variable bounds (``lbx``/``ubx``),
+as ``detect_simple_bounds`` gives them on the expanded path, computed from the parameters by
+the library's ``gait_nlp_bounds``. Measurements behind the choices:
+``docs/decisions/0600-nlp-build-once.md`` and ``docs/decisions/0601-nlp-simple-bounds.md``.
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -36,7 +41,7 @@ if TYPE_CHECKING:
     from gaitlib.optimization.problem import GaitProblem
 
 KIND = "nlp"
-GENERATOR_VERSION = 1  # bump when _build generates different code (it is part of the key)
+GENERATOR_VERSION = 2  # bump when _build generates different code (it is part of the key)
 CC_FLAGS = ("-O0", "-shared", "-fPIC")  # -O0, not -O1: docs/decisions/0600-nlp-build-once.md
 MAX_DIRECTIONS = 1  # derivative directions per generated function: same record
 _SOURCES = (
@@ -51,6 +56,9 @@ _SOURCES = (
     "gaitlib.optimization.hybrid",
 )
 """Modules whose source shapes the NLP's graph; an edit to any of them changes the key."""
+
+BOUNDS_FUNCTION = "gait_nlp_bounds"
+"""The library's ``p -> (lbx, ubx, lbg, ubg)``: the simple bounds and the kept rows' bounds."""
 
 _IPOPT_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l", "nlp_grad")
 """The functions CasADi's IPOPT interface loads from a compiled NLP, by name."""
@@ -148,18 +156,29 @@ def _build(problem: GaitProblem, path: Path) -> None:
     import casadi as ca
 
     opti = problem.opti
+    # Rows bounding a single variable become lbx/ubx (decision 0601): a compiled NLP loaded
+    # from a file has no symbolic g for nlpsol's own detect_simple_bounds to look at.
+    kept, lbx, ubx, _, _ = ca.detect_simple_bounds(opti.x, opti.p, opti.g, opti.lbg, opti.ubg)
     nlp = ca.Function(
         "nlp",
         [opti.x, opti.p],
-        [opti.f, opti.g],
+        [opti.f, opti.g[kept]],
         ["x", "p"],
         ["f", "g"],
         {"max_num_dir": MAX_DIRECTIONS},
+    )
+    bounds = ca.Function(
+        BOUNDS_FUNCTION,
+        [opti.p],
+        [lbx, ubx, opti.lbg[kept], opti.ubg[kept]],
+        ["p"],
+        ["lbx", "ubx", "lbg", "ubg"],
     )
     solver = ca.nlpsol("gait_nlp", "ipopt", nlp, {"ipopt": {"print_level": 0}, "print_time": 0})
     with tempfile.TemporaryDirectory(dir=path.parent, prefix=".build-") as work:
         generator = ca.CodeGenerator("gait_nlp.c", {"with_header": False})
         generator.add(nlp)  # the oracle: nlpsol loads it by the name "nlp"
+        generator.add(bounds)
         for name in _IPOPT_FUNCTIONS:
             generator.add(solver.get_function(name))
         generator.generate(f"{work}/")
@@ -175,24 +194,43 @@ def _build(problem: GaitProblem, path: Path) -> None:
         target.replace(path)
 
 
-def nlp_solver(problem: GaitProblem, ipopt_options: dict):
+@dataclass(frozen=True)
+class CompiledSolver:
+    """IPOPT on a compiled gait NLP, with the library's bounds function beside it."""
+
+    solver: object  # casadi.Function (nlpsol)
+    bounds: object  # casadi.Function p -> (lbx, ubx, lbg, ubg)
+
+    def __call__(self, x0, p) -> dict:
+        """Solve from ``x0`` at the parameters ``p`` (the bounds follow from ``p``)."""
+        lbx, ubx, lbg, ubg = self.bounds(p)
+        return self.solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+
+    def stats(self) -> dict:
+        return self.solver.stats()
+
+
+def nlp_solver(problem: GaitProblem, ipopt_options: dict) -> tuple[CompiledSolver, float]:
     """An IPOPT solver on the compiled NLP of ``problem`` (built or loaded from the cache).
 
     Returns:
-        ``(solver, build_s)``: the CasADi ``nlpsol`` and the seconds spent compiling (0 when
-        the library was cached).
+        ``(solver, build_s)``: the solver and the seconds spent compiling (0 when the library
+        was cached).
     """
     import casadi as ca
 
     path, build_s = compiled_nlp(problem)
-    options = {
-        "detect_simple_bounds": True,
-        "print_time": False,
-        "record_time": True,
-        "ipopt": dict(ipopt_options),
-    }
+    options = {"print_time": False, "record_time": True, "ipopt": dict(ipopt_options)}
     solver = ca.nlpsol("gait_nlp", "ipopt", str(path), options)
-    return solver, build_s
+    return CompiledSolver(solver, ca.external(BOUNDS_FUNCTION, str(path))), build_s
 
 
-__all__ = ["KIND", "NlpBuildError", "compiled_nlp", "library_path", "nlp_solver", "structure_key"]
+__all__ = [
+    "KIND",
+    "CompiledSolver",
+    "NlpBuildError",
+    "compiled_nlp",
+    "library_path",
+    "nlp_solver",
+    "structure_key",
+]

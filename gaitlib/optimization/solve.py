@@ -202,7 +202,7 @@ def _solve_opti(problem: GaitProblem, ipopt: dict):
 
 
 def _solve_compiled(problem: GaitProblem, ipopt: dict):
-    """IPOPT on the cached compiled NLP, fed the Opti problem's guess, parameters and bounds."""
+    """IPOPT on the cached compiled NLP, fed the Opti problem's guess and parameters."""
     from gaitlib.optimization.compiled_nlp import nlp_solver
 
     setup_s = 0.0
@@ -216,10 +216,7 @@ def _solve_compiled(problem: GaitProblem, ipopt: dict):
     failed = None
     try:
         result = problem.nlp_solver(
-            x0=opti.value(opti.x, opti.initial()),
-            p=opti.value(opti.p, parameters),
-            lbg=opti.value(opti.lbg, parameters),
-            ubg=opti.value(opti.ubg, parameters),
+            opti.value(opti.x, opti.initial()), opti.value(opti.p, parameters)
         )
     except RuntimeError as err:
         failed, result = err, None

@@ -9,6 +9,7 @@ from gaitlib.optimization import compiled_nlp
 from gaitlib.optimization.problem import build_gait_problem
 from gaitlib.optimization.solve import solve
 from gaitlib.optimization.spec import GaitSpec, SolverOptions
+from gaitlib.optimization.stance import TORQUE_SCALE
 
 QUIET = SolverOptions(print_level=0)
 
@@ -25,18 +26,49 @@ def test_structure_key_ignores_the_operating_point_but_not_the_mesh(robot):
     assert key(base) == key(other_point)
 
 
+TIGHT = SolverOptions(print_level=0, tol=1e-9)
+"""Both paths solved well past IPOPT's default 1e-6: at 1e-6 their different round-off can stop
+them ~2e-5 rad apart on a flat direction of the optimum (decision 0601)."""
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize(("incline_deg", "speed_mps"), [(0.0, 0.5), (12.0, 0.8)])
 def test_compiled_solve_reaches_the_reference_optimum(robot, incline_deg, speed_mps):
     """Same start, same IPOPT options: the compiled NLP and the expanded Opti NLP agree."""
-    spec = GaitSpec(incline_deg=incline_deg, speed_mps=speed_mps, nodes=3, solver=QUIET)
+    spec = GaitSpec(incline_deg=incline_deg, speed_mps=speed_mps, nodes=3, solver=TIGHT)
     reference = solve(build_gait_problem(spec, robot), compiled=False)
     fast = solve(build_gait_problem(spec, robot), compiled=True)
-    assert fast.stats.objective == pytest.approx(reference.stats.objective, rel=1e-6)
+    assert fast.stats.objective == pytest.approx(reference.stats.objective, rel=1e-8)
     for a, b in zip(fast.domains, reference.domains, strict=True):
-        np.testing.assert_allclose(a.q, b.q, atol=1e-5)
-        np.testing.assert_allclose(a.tau, b.tau, atol=1e-3)
+        np.testing.assert_allclose(a.q, b.q, atol=1e-6)
+        np.testing.assert_allclose(a.tau, b.tau, atol=1e-4)
     assert fast.verify().passed
+
+
+@pytest.mark.slow
+def test_joint_and_torque_limits_reach_ipopt_as_variable_bounds_not_constraint_rows(robot):
+    """The library's bounds hold the robot's joint and torque limits as lbx/ubx; of the bounds
+    group only the rows coupling two variables (pelvis height above the slope) stay in g."""
+    import casadi as ca
+
+    problem = build_gait_problem(GaitSpec(incline_deg=10.0, nodes=3, solver=QUIET), robot)
+    path, _ = compiled_nlp.compiled_nlp(problem)
+    bounds = ca.external(compiled_nlp.BOUNDS_FUNCTION, str(path))
+    opti = problem.opti
+    lbx, ubx, lbg, _ = (
+        np.asarray(b).ravel() for b in bounds(opti.value(opti.p, opti.value_parameters()))
+    )
+    raw = problem.domains[0].raw
+    position = ca.Function("position", [opti.x], [raw["u"], raw["q"]])
+    iu, iq = (np.asarray(i, dtype=int) for i in position(np.arange(problem.n_variables)))
+    torque = robot.torque_limits() / TORQUE_SCALE
+    np.testing.assert_array_equal(ubx[iu], np.repeat(torque[:, None], iu.shape[1], 1))
+    np.testing.assert_array_equal(lbx[iu], -ubx[iu])
+    lower, upper = robot.position_limits()
+    np.testing.assert_array_equal(lbx[iq[6:]], np.repeat(lower[:, None], iq.shape[1], 1))
+    np.testing.assert_array_equal(ubx[iq[6:]], np.repeat(upper[:, None], iq.shape[1], 1))
+    height_rows = len(problem.domains) * problem.nodes_per_domain
+    assert len(lbg) <= problem.n_constraints - (problem.groups["bounds"].size - height_rows)
 
 
 def test_a_failed_compile_raises_nlp_build_error_and_leaves_no_library(
