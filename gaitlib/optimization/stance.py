@@ -21,6 +21,7 @@ from gaitlib.optimization.outputs import output_function, output_jacobian
 
 TORQUE_SCALE = 100.0  # [N·m] per unit of the scaled torque variables
 N_CONTACT = 5  # line contact: 3 translations, pitch and yaw of the sole line
+_EXPAND = {"cse": True}  # shared kinematics once per node after inlining: decision 0601
 
 
 class StanceFunctions:
@@ -103,7 +104,7 @@ class StanceFunctions:
             [dyn, hol, contact, swing, running, self.h(q), wrench],
             ["q", "v", "a", "tau", "lam", "lam_int", "s", "p0", "n", "par"],
             ["dyn", "hol", "contact", "swing", "running", "y", "wrench"],
-        ).expand()
+        ).expand(f"node_{stance.value}", _EXPAND)
 
         # --- the impact that makes this foot the new stance foot
         vm, vp = ca.SX.sym("vm", n), ca.SX.sym("vp", n)
@@ -119,7 +120,7 @@ class StanceFunctions:
             [momentum_jump - impulse_force, dphi_plus, ca.dot(normal, v_old)],
             ["q", "v_minus", "v_plus", "impulse", "n"],
             ["momentum", "velocity", "old_foot_normal_velocity"],
-        ).expand()
+        ).expand(f"impact_{stance.value}", _EXPAND)
 
         # --- the swing foot at touchdown (end of this domain)
         _, R_sw, v_sw, _, _, _ = sym.frame_motion(q, v, a, sw.frame)
@@ -134,7 +135,7 @@ class StanceFunctions:
             ],
             ["q", "v", "n"],
             ["height", "x_axis", "velocity", "width"],
-        ).expand()
+        ).expand(f"landing_{stance.value}", _EXPAND)
 
     @staticmethod
     def _constraint_motion(sym: SymbolicModel, frame: str, q, v, a, p0, normal):
