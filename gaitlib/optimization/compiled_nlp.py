@@ -26,6 +26,7 @@ import importlib.metadata
 import importlib.util
 import json
 import platform
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -42,6 +43,7 @@ if TYPE_CHECKING:
 
 KIND = "nlp"
 GENERATOR_VERSION = 2  # bump when _build generates different code (it is part of the key)
+CC = "gcc"
 CC_FLAGS = ("-O0", "-shared", "-fPIC")  # -O0, not -O1: docs/decisions/0600-nlp-build-once.md
 MAX_DIRECTIONS = 1  # derivative directions per generated function: same record
 _SOURCES = (
@@ -135,6 +137,8 @@ def compiled_nlp(problem: GaitProblem, *, log=None) -> tuple[Path, float]:
     path = library_path(problem)
     if path.is_file():
         return path, 0.0
+    if shutil.which(CC) is None:  # before minutes of code generation
+        raise NlpBuildError([CC, *CC_FLAGS], f"no C compiler {CC!r} on PATH")
     log = log or (lambda line: print(line, file=sys.stderr, flush=True))
     with open(path.with_suffix(".lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
@@ -184,7 +188,7 @@ def _build(problem: GaitProblem, path: Path) -> None:
         generator.generate(f"{work}/")
         source = Path(work) / "gait_nlp.c"
         target = Path(work) / path.name
-        command = ["gcc", *CC_FLAGS, str(source), "-o", str(target)]
+        command = [CC, *CC_FLAGS, str(source), "-o", str(target)]
         try:
             result = subprocess.run(command, capture_output=True, text=True)
         except FileNotFoundError as err:
