@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import replace
 
@@ -20,6 +21,7 @@ from gaitlib.bezier import fit
 from gaitlib.errors import ConfigError
 from gaitlib.model.cassie import CassieModel, load_cassie
 from gaitlib.model.symbolic import GRAVITY
+from gaitlib.optimization.compiled_nlp import NlpBuildError, nlp_solver
 from gaitlib.optimization.errors import GaitSolveError
 from gaitlib.optimization.initial_guess import DomainGuess, kinematic_guess
 from gaitlib.optimization.problem import GaitProblem, build_gait_problem
@@ -98,8 +100,8 @@ def constraint_violations(problem: GaitProblem, value: Callable) -> dict[str, fl
 
 
 def nlp_path_from_environment() -> str:
-    """``GAITLIB_NLP``: ``expanded`` (default) or ``compiled`` (decision 0600)."""
-    value = os.environ.get("GAITLIB_NLP", "expanded").strip().lower() or "expanded"
+    """``GAITLIB_NLP``: ``compiled`` (default, decision 0601) or ``expanded``."""
+    value = os.environ.get("GAITLIB_NLP", "compiled").strip().lower() or "compiled"
     if value not in ("expanded", "compiled"):
         raise ConfigError("GAITLIB_NLP", value, "'expanded' or 'compiled'")
     return value
@@ -120,15 +122,17 @@ def solve(
             the kinematic guess.
         verbose: Print IPOPT's iteration log (default: ``spec.solver.print_level > 0``).
         compiled: Solve the NLP compiled once per problem structure and cached
-            (:mod:`gaitlib.optimization.compiled_nlp`: 190 MB instead of 2.8 GB, no per-process
-            set-up once cached, but minutes of gcc on first use and slower iterations at -O0);
+            (:mod:`gaitlib.optimization.compiled_nlp`: ~0.25 GB instead of 2.7 GB, no
+            per-process set-up once cached, ~1-3 min of gcc on the first use of a structure);
             ``False`` solves through CasADi's Opti stack with the graph expanded in memory (the
-            reference path, same optimum). ``None`` (default): compiled only when the
-            environment sets ``GAITLIB_NLP=compiled`` (decision 0600 says why).
+            reference path, same optimum; ~40 s of set-up per problem). ``None`` (default):
+            ``GAITLIB_NLP`` (``compiled`` unless set to ``expanded``); when unset and no C
+            compiler is found, the expanded path with a warning (decision 0601).
 
     Raises:
         GaitSolveError: IPOPT did not converge.
     """
+    implicit = compiled is None and not os.environ.get("GAITLIB_NLP", "").strip()
     if compiled is None:
         compiled = nlp_path_from_environment() == "compiled"
     spec = problem.spec
@@ -152,8 +156,18 @@ def solve(
     if warm_start is not None:  # start close to the optimum: small barrier, keep the point
         ipopt.update({"mu_init": 1e-4, "warm_start_init_point": "yes", "bound_push": 1e-6})
     if compiled:
-        value, stats, failed, setup_s = _solve_compiled(problem, ipopt)
-    else:
+        try:
+            value, stats, failed, setup_s = _solve_compiled(problem, ipopt)
+        except NlpBuildError as err:
+            if not implicit:
+                raise
+            warnings.warn(
+                f"{err.output.strip().splitlines()[-1]}: solving the expanded NLP instead "
+                "(set GAITLIB_NLP=expanded to skip the compiled one)",
+                stacklevel=2,
+            )
+            compiled = False
+    if not compiled:
         value, stats, failed = _solve_opti(problem, ipopt)
     wall = time.perf_counter() - t0
     if not compiled:
@@ -203,8 +217,6 @@ def _solve_opti(problem: GaitProblem, ipopt: dict):
 
 def _solve_compiled(problem: GaitProblem, ipopt: dict):
     """IPOPT on the cached compiled NLP, fed the Opti problem's guess and parameters."""
-    from gaitlib.optimization.compiled_nlp import nlp_solver
-
     setup_s = 0.0
     if problem.nlp_solver is None or problem.solver_options != ipopt:
         started = time.perf_counter()

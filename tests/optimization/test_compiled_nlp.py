@@ -85,14 +85,35 @@ def test_a_failed_compile_raises_nlp_build_error_and_leaves_no_library(
 
 
 def test_the_nlp_path_comes_from_gaitlib_nlp(monkeypatch):
-    """Unset or `expanded`: the reference path; `compiled`: the cached NLP; else a ConfigError."""
+    """Unset or `compiled`: the cached NLP; `expanded`: the reference path; else a ConfigError."""
     from gaitlib.errors import ConfigError
     from gaitlib.optimization.solve import nlp_path_from_environment
 
     monkeypatch.delenv("GAITLIB_NLP", raising=False)
-    assert nlp_path_from_environment() == "expanded"
-    monkeypatch.setenv("GAITLIB_NLP", " Compiled ")
     assert nlp_path_from_environment() == "compiled"
+    monkeypatch.setenv("GAITLIB_NLP", " Expanded ")
+    assert nlp_path_from_environment() == "expanded"
     monkeypatch.setenv("GAITLIB_NLP", "fast")
     with pytest.raises(ConfigError, match="GAITLIB_NLP"):
         nlp_path_from_environment()
+
+
+def test_the_default_falls_back_to_the_expanded_nlp_without_a_c_compiler(
+    robot, tmp_path, monkeypatch
+):
+    """GAITLIB_NLP unset and no gcc: one warning, then IPOPT runs on the expanded NLP (here it
+    stops at its iteration limit); asked for explicitly, the compiled NLP raises instead."""
+    from gaitlib.optimization.errors import GaitSolveError
+
+    monkeypatch.setenv("GAITLIB_CACHE_DIR", str(tmp_path))
+    monkeypatch.setenv("PATH", "")
+    monkeypatch.delenv("GAITLIB_NLP", raising=False)
+    spec = GaitSpec(nodes=3, solver=SolverOptions(print_level=0, max_iter=1))
+    problem = build_gait_problem(spec, robot)
+    with pytest.raises(compiled_nlp.NlpBuildError, match="no C compiler"):
+        solve(problem, compiled=True)
+    with (
+        pytest.warns(UserWarning, match="expanded NLP instead"),
+        pytest.raises(GaitSolveError, match="Maximum_Iterations_Exceeded"),
+    ):
+        solve(problem)
