@@ -122,10 +122,10 @@ def solve(
             the kinematic guess.
         verbose: Print IPOPT's iteration log (default: ``spec.solver.print_level > 0``).
         compiled: Solve the NLP compiled once per problem structure and cached
-            (:mod:`gaitlib.optimization.compiled_nlp`: ~0.25 GB instead of 2.7 GB, no
+            (:mod:`gaitlib.optimization.compiled_nlp`: ~0.2 GB instead of 1.8 GB, no
             per-process set-up once cached, ~1-3 min of gcc on the first use of a structure);
             ``False`` solves through CasADi's Opti stack with the graph expanded in memory (the
-            reference path, same optimum; ~40 s of set-up per problem). ``None`` (default):
+            reference path, same optimum; 7-15 s of set-up per problem). ``None`` (default):
             ``GAITLIB_NLP`` (``compiled`` unless set to ``expanded``); when unset and no C
             compiler is found, the expanded path with a warning (decision 0601).
 
