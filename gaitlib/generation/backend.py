@@ -3,9 +3,9 @@
 A :class:`GaitBackend` solves and verifies one gait into a library record. Each worker process
 keeps one per factory (:func:`backend_for`), with its caches: the robot model, one built
 :class:`~gaitlib.optimization.problem.GaitProblem` per problem structure, coarse and fine
-(re-aimed with ``retarget``, so a worker sets a problem up once, not per gait; with
-``solve(compiled=True)`` the solver is the compiled NLP loaded from the user cache,
-:mod:`gaitlib.optimization.compiled_nlp`) and its last few solutions.
+(re-aimed with ``retarget``, so a worker sets a problem up once, not per gait; by default the
+solver is the compiled NLP loaded from the user cache, :mod:`gaitlib.optimization.compiled_nlp`,
+decision 0601) and its last few solutions.
 :class:`OptimizerBackend` is the real one (IPOPT); tests pass a fake factory.
 
 CasADi and IPOPT are imported when the first gait is solved, not at import time: the client
