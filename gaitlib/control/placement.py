@@ -145,26 +145,6 @@ class FootholdPlanner:
             max(high, wide) if longer else high,
         )
 
-    def apply(
-        self,
-        domain: ControlDomain,
-        reduced,
-        s: float,
-        T: float,
-        y_end_m: float,
-        speed_error_mps: float,
-        targets: tuple[np.ndarray, np.ndarray, np.ndarray],
-        nominal: NominalSample | None = None,
-        slope: float = 0.0,
-    ) -> bool:
-        """:meth:`update`, then :meth:`add_to` the targets ``(y_d, ẏ_d, ÿ_d)`` (in place).
-
-        Returns whether the lateral table's query failed (the foothold then stays the gait's).
-        """
-        failed = self.update(domain, reduced, s, T, y_end_m, speed_error_mps, nominal, slope)
-        self.add_to(targets, s, T, slope)
-        return failed
-
     def update(
         self,
         domain: ControlDomain,
