@@ -71,7 +71,7 @@ class HeadingKeeper:
 
     def __init__(self, config: HeadingConfig, hip_yaw_up: dict[Side, float]) -> None:
         self.config = config
-        self.hip_yaw_up = self._up = hip_yaw_up
+        self.hip_yaw_up = hip_yaw_up
         self.heading_rad = 0.0
 
     def reset(self, heading_rad: float) -> None:
@@ -95,10 +95,10 @@ class HeadingKeeper:
         bound = self.config.max_error_rad
         error = wrap_angle(yaw_of(q) - self.heading_rad - nominal_yaw_rad)
         error = min(max(error, -bound), bound)
-        axis = self._up[stance.other]
+        axis = self.hip_yaw_up[stance.other]
         foot = wrap_angle(out.swing_heading_rad - self.heading_rad - nominal_swing_heading_rad)
         foot -= axis * (float(out.y[_SWING_YAW]) - float(swing_yaw_target_rad))
         foot = min(max(foot, -bound), bound)
         return HeadingCorrection(
-            gain * self._up[stance] * error, gain * axis * foot * smoothstep(phase)[0], error
+            gain * self.hip_yaw_up[stance] * error, gain * axis * foot * smoothstep(phase)[0], error
         )

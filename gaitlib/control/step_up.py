@@ -124,7 +124,7 @@ class StepUpReflex:
         yd, dyd, ddyd = targets
         caught = False
         if self.caught_at_s is None:
-            if not cfg.min_phase <= phase <= cfg.max_phase:
+            if not self.watching(phase):
                 return False
             lag = yd[_X] + x_shift[0] - out.y[_X]
             rate = dyd[_X] + x_shift[1]
