@@ -375,8 +375,9 @@ def ankle_torque(log: RunLog, th: Thresholds = Thresholds()) -> CriterionResult:
         return _ok(name, "no stance time", measured=measured)
     value = np.abs(log.stance_ankle_Nm[stance])
     within = float(np.mean(value <= th.ankle_band_Nm + 1e-9))
-    values = {"fraction_within_band": within, "max_abs_Nm": float(np.max(value))}
-    values.update(_ankle_figures(value, th.ankle_band_Nm))
+    figures = _ankle_figures(value, th.ankle_band_Nm)
+    peak = figures["max_stance_ankle_demand_Nm"]
+    values = {"fraction_within_band": within, "max_abs_Nm": peak, **figures}
     by_side = {}
     for side, samples in log.stance_ankle_by_side_Nm.items():
         down = np.abs(samples[~np.isnan(samples)])
@@ -385,7 +386,7 @@ def ankle_torque(log: RunLog, th: Thresholds = Thresholds()) -> CriterionResult:
         values["by_side"] = by_side
     detail = (
         f"{source}: within ±{th.ankle_band_Nm:g} N·m for {100 * within:.1f} % of stance "
-        f"(needs ≥ {100 * th.ankle_min_fraction:g} %), max {float(np.max(value)):.1f} N·m"
+        f"(needs ≥ {100 * th.ankle_min_fraction:g} %), max {peak:.1f} N·m"
     )
     if within < th.ankle_min_fraction:
         return _fail(name, "ankle_demand", detail, measured=measured, values=values)
