@@ -161,8 +161,9 @@ def solve(
         except NlpBuildError as err:
             if not implicit:
                 raise
+            reason = (err.output.strip().splitlines() or ["the C compiler failed"])[-1]
             warnings.warn(
-                f"{err.output.strip().splitlines()[-1]}: solving the expanded NLP instead "
+                f"{reason}: solving the expanded NLP instead "
                 "(set GAITLIB_NLP=expanded to skip the compiled one)",
                 stacklevel=2,
             )

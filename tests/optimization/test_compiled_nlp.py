@@ -117,3 +117,22 @@ def test_the_default_falls_back_to_the_expanded_nlp_without_a_c_compiler(
         pytest.raises(GaitSolveError, match="Maximum_Iterations_Exceeded"),
     ):
         solve(problem)
+
+
+def test_a_compiler_failure_without_output_still_falls_back_with_a_reason(robot, monkeypatch):
+    """A compiler killed without a word on stderr (out of memory) leaves an empty output: the
+    default path still warns, naming a reason, and solves the expanded NLP."""
+    from gaitlib.optimization import solve as solve_module
+    from gaitlib.optimization.errors import GaitSolveError
+
+    def silent_failure(problem, ipopt):
+        raise compiled_nlp.NlpBuildError(["gcc"], "")
+
+    monkeypatch.delenv("GAITLIB_NLP", raising=False)
+    monkeypatch.setattr(solve_module, "_solve_compiled", silent_failure)
+    spec = GaitSpec(nodes=3, solver=SolverOptions(print_level=0, max_iter=1))
+    with (
+        pytest.warns(UserWarning, match="the C compiler failed: solving the expanded NLP"),
+        pytest.raises(GaitSolveError, match="Maximum_Iterations_Exceeded"),
+    ):
+        solve(build_gait_problem(spec, robot))
