@@ -15,10 +15,6 @@ corrupted entry fails its digest and is rebuilt. Measurements behind the choices
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import importlib.util
-import json
-import platform
 import warnings
 from pathlib import Path
 
@@ -29,9 +25,9 @@ from gaitlib.control.kernel_library import (
     KernelBuildError,
     cache_dir,
     cached_library,
-    casadi_version,
     compile_functions,
     find_compiler,
+    library_key,
     start_build,
 )
 from gaitlib.control.output_dynamics import OutputDynamics, OutputState, StanceJointMap
@@ -63,21 +59,14 @@ def _toe_columns(robot: CassieModel) -> dict[Side, int]:
 def kernel_key(robot: CassieModel, opt_level: str = OPT_LEVEL) -> str:
     """Hash of everything the compiled kernels depend on (without importing CasADi)."""
     desc = robot.description
-    sources = []
-    for module in _KERNEL_SOURCES:
-        sources.append(hashlib.sha256(Path(importlib.util.find_spec(module).origin).read_bytes()))
-    key = {
+    parts = {
         "urdf_sha256": robot.urdf_sha256,
         "armature": [float(a) for a in robot.armature],
         "contacts": [[c.side, c.frame, c.toe_frame, c.heel_frame] for c in desc.contacts],
         "closures": [[c.frame_a, c.frame_b] for c in desc.closures],
         "actuators": list(robot.actuator_names),
-        "sources": [s.hexdigest() for s in sources],
-        "casadi": casadi_version(),
-        "machine": platform.machine(),
-        "flags": [*opt_level.split(), "-shared", "-fPIC"],
     }
-    return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:24]
+    return library_key(_KERNEL_SOURCES, parts, opt_level)
 
 
 def build_library(

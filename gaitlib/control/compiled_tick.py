@@ -14,11 +14,7 @@ undamped solve). Measured in ``docs/decisions/0103-compiled-tick-arithmetic.md``
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import importlib.util
-import json
 import math
-import platform
 from pathlib import Path
 
 from gaitlib.alip import WorldPlanes
@@ -28,8 +24,8 @@ from gaitlib.control.kernel_library import (
     KernelBuildError,
     cache_dir,
     cached_library,
-    casadi_version,
     compile_functions,
+    library_key,
     start_build,
 )
 from gaitlib.control.output_dynamics import N_OUTPUTS
@@ -46,20 +42,8 @@ _N_TARGETS_P, _N_TORQUES_P = 15, 8  # len(TARGETS_PARAMETERS), len(TORQUES_PARAM
 
 def tick_key(fields: list, toes: list[int], n_u: int, opt_level: str = OPT_LEVEL) -> str:
     """Hash of everything the tick kernels depend on (without importing CasADi)."""
-    sources = [
-        hashlib.sha256(Path(importlib.util.find_spec(m).origin).read_bytes()).hexdigest()
-        for m in _SOURCES
-    ]
-    key = {
-        "fields": [[name, list(shape)] for name, shape in fields],
-        "toes": list(toes),
-        "inputs": n_u,
-        "sources": sources,
-        "casadi": casadi_version(),
-        "machine": platform.machine(),
-        "flags": [*opt_level.split(), "-shared", "-fPIC"],
-    }
-    return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:24]
+    parts = {"fields": [[name, list(shape)] for name, shape in fields], "toes": list(toes)}
+    return library_key(_SOURCES, {**parts, "inputs": n_u}, opt_level)
 
 
 def tick_library(

@@ -14,8 +14,10 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import importlib.metadata
+import importlib.util
 import json
 import os
+import platform
 import shutil
 import subprocess
 import tempfile
@@ -70,6 +72,23 @@ def casadi_version() -> str:
         return importlib.metadata.version("casadi")
     except importlib.metadata.PackageNotFoundError:
         return "absent"  # a cold build then fails with a KernelBuildError
+
+
+def library_key(sources: tuple[str, ...], parts: dict, opt_level: str) -> str:
+    """The cache key of a kernel library: ``parts`` (what its functions are built from) with
+    the hashes of its ``sources`` (module names, read without importing them), CasADi's
+    version, the machine and the compiler flags (24 hex digits)."""
+    key = {
+        **parts,
+        "sources": [
+            hashlib.sha256(Path(importlib.util.find_spec(m).origin).read_bytes()).hexdigest()
+            for m in sources
+        ],
+        "casadi": casadi_version(),
+        "machine": platform.machine(),
+        "flags": [*opt_level.split(), "-shared", "-fPIC"],
+    }
+    return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:24]
 
 
 def digest(path: Path) -> str:
